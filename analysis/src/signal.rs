@@ -109,7 +109,19 @@ impl Triaxial {
 /// # Errors
 /// [`Error::NonFinite`] naming `parameter` and the first bad index.
 pub fn check_finite(parameter: &str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
+    // Blocks without early exit (vectorised), then the index in the first bad block.
+    const BLOCK: usize = 1024;
+    let first_bad_block = values
+        .chunks(BLOCK)
+        .position(|block| block.iter().fold(false, |bad, v| bad | !v.is_finite()));
+    let Some(block) = first_bad_block else {
+        return Ok(());
+    };
+    match values[block * BLOCK..]
+        .iter()
+        .position(|v| !v.is_finite())
+        .map(|i| block * BLOCK + i)
+    {
         Some(index) => Err(Error::NonFinite {
             parameter: parameter.into(),
             index,

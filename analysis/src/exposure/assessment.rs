@@ -230,8 +230,10 @@ pub fn axis_weightings(kind: ExposureKind) -> [(Weighting, f64); 3] {
 /// times:       T_L = 8 h (L / a)²  for L = action, limit value
 /// ```
 ///
-/// Each axis is weighted once ([`WeightingFilter::apply`]) and the weighted
-/// history is shared by every statistic, then dropped before the next axis.
+/// Each axis is weighted once ([`WeightingFilter::apply`]'s result, produced one
+/// overlap-save block at a time) and every statistic is accumulated from each
+/// block while it is in cache: the weighted history is never stored whole, so
+/// the memory used beyond the record is a few blocks.
 /// Filter convention: causal from rest, with the axis mean removed first (every
 /// weighting blocks DC, so this only removes the switch-on step of gravity; the
 /// switch-on transient of the vibration itself remains, see `filter_transient`).
@@ -285,8 +287,6 @@ pub fn assess(
 
     let names = ["x", "y", "z"];
     let mut axes = Vec::with_capacity(3);
-    // One weighted buffer for the three axes: allocated (and paged in) once.
-    let mut weighted = Vec::new();
     for ((axis, name), (weighting, k)) in record.axes().into_iter().zip(names).zip(plan) {
         let (unweighted_sum, unweighted_sum_sq) = metrics::sum_and_sum_of_squares(axis);
         if !(unweighted_sum.is_finite() && unweighted_sum_sq.is_finite()) {
@@ -300,14 +300,16 @@ pub fn assess(
             .ok_or_else(|| {
                 Error::invalid("weighting", "internal: no filter built for this axis")
             })?;
-        filter.apply_into(axis, &mut weighted);
-        subtract_weighted_constant(&mut weighted, filter, mean);
-        let m: WeightedMetrics = metrics::weighted_metrics(
-            &weighted,
-            fs,
-            options.integration_time_s,
-            options.running_rms,
-        )?;
+        // Weighted block by block; every statistic is taken from each block while
+        // it is in cache, and the weighted history is never stored whole.
+        let constant = ConstantResponse::new(filter, axis.len());
+        let mut scan =
+            metrics::WeightedMetricsScan::new(fs, options.integration_time_s, options.running_rms)?;
+        filter.apply_in_pieces(axis, |first, piece| {
+            constant.subtract(piece, first, mean);
+            scan.push(piece);
+        });
+        let m: WeightedMetrics = scan.finish()?;
         axes.push(AxisExposure {
             weighting,
             k,
@@ -436,7 +438,11 @@ pub fn assess(
     })
 }
 
-/// Turns W(x) into W(x − mean) in place, without a second filtering pass.
+/// |Σh| below which the steady part of the constant's response is treated as zero.
+const TAP_SUM_NEGLIGIBLE: f64 = 1e-6;
+
+/// The filter's response to a constant record of length N, used to turn W(x) into
+/// W(x − mean) without a second filtering pass.
 ///
 /// ```text
 /// W(c·1_{[0,N)})[n] = c · S[n],   S[n] = Σ_{k = max(−M, n−N+1)}^{min(L−1, n)} h[k]
@@ -447,47 +453,79 @@ pub fn assess(
 /// M samples: the switch-on step of the static component (gravity), which a
 /// filter starting from rest would otherwise turn into a transient of several
 /// m/s² — inflating the peak, crest factor and MTVV of any axis carrying gravity.
-/// |Σh| below which the steady part of the constant's response is treated as zero.
-const TAP_SUM_NEGLIGIBLE: f64 = 1e-6;
+struct ConstantResponse {
+    /// prefix[i] = Σ_{j<i} taps[j].
+    prefix: Vec<f64>,
+    /// M and L.
+    anticausal: i64,
+    causal: i64,
+    len: i64,
+}
 
-fn subtract_weighted_constant(weighted: &mut [f64], filter: &WeightingFilter, mean: f64) {
-    if mean == 0.0 {
-        return;
+impl ConstantResponse {
+    fn new(filter: &WeightingFilter, len: usize) -> Self {
+        let taps = filter.taps();
+        let mut prefix = Vec::with_capacity(taps.len() + 1);
+        prefix.push(0.0);
+        let mut acc = 0.0;
+        for t in taps {
+            acc += t;
+            prefix.push(acc);
+        }
+        let anticausal = filter.anticausal_taps() as i64;
+        Self {
+            prefix,
+            anticausal,
+            causal: taps.len() as i64 - anticausal,
+            len: len as i64,
+        }
     }
-    let taps = filter.taps();
-    let m = filter.anticausal_taps() as i64;
-    let l = taps.len() as i64 - m;
-    let len = weighted.len() as i64;
-    let mut prefix = Vec::with_capacity(taps.len() + 1);
-    prefix.push(0.0);
-    let mut acc = 0.0;
-    for t in taps {
-        acc += t;
-        prefix.push(acc);
-    }
-    // Σ_{k=lo}^{hi} h[k] with h[k] = taps[k + M].
-    let span = |lo: i64, hi: i64| -> f64 {
+
+    /// S[n] (see the type's docs).
+    fn at(&self, n: i64) -> f64 {
+        let m = self.anticausal;
+        let (lo, hi) = ((-m).max(n - self.len + 1), (self.causal - 1).min(n));
         if hi < lo {
             0.0
         } else {
-            prefix[(hi + m + 1) as usize] - prefix[(lo + m) as usize]
-        }
-    };
-    let total = acc;
-    let head_end = (l - 1).clamp(0, len);
-    let tail_start = (len - m).clamp(head_end, len);
-    for n in 0..head_end {
-        weighted[n as usize] -= mean * span((-m).max(n - len + 1), (l - 1).min(n));
-    }
-    // In between the whole response is inside: c·Σh, zero up to the taps' tail
-    // truncation (≈ 1e-9 of max |H|); skip the pass when it is that small.
-    if total.abs() > TAP_SUM_NEGLIGIBLE {
-        for v in &mut weighted[head_end as usize..tail_start as usize] {
-            *v -= mean * total;
+            self.prefix[(hi + m + 1) as usize] - self.prefix[(lo + m) as usize]
         }
     }
-    for n in tail_start..len {
-        weighted[n as usize] -= mean * span((-m).max(n - len + 1), (l - 1).min(n));
+
+    /// `piece[i] −= mean · S[first + i]`, for the piece of the weighted record that
+    /// starts at sample `first`.
+    fn subtract(&self, piece: &mut [f64], first: usize, mean: f64) {
+        if mean == 0.0 {
+            return;
+        }
+        let (l, m, len) = (self.causal, self.anticausal, self.len);
+        let head_end = (l - 1).clamp(0, len);
+        let tail_start = (len - m).clamp(head_end, len);
+        let first = first as i64;
+        for (n, v) in (first..).zip(piece.iter_mut()) {
+            if n >= head_end {
+                break;
+            }
+            *v -= mean * self.at(n);
+        }
+        // In between the whole response is inside: c·Σh, zero up to the taps' tail
+        // truncation (≈ 1e-9 of max |H|); skip the pass when it is that small.
+        let total = self.prefix[self.prefix.len() - 1];
+        let end = first + piece.len() as i64;
+        if total.abs() > TAP_SUM_NEGLIGIBLE {
+            let (from, to) = (head_end.max(first), tail_start.min(end));
+            if from < to {
+                for v in &mut piece[(from - first) as usize..(to - first) as usize] {
+                    *v -= mean * total;
+                }
+            }
+        }
+        let from = tail_start.max(first);
+        if from < end {
+            for (n, v) in (from..).zip(&mut piece[(from - first) as usize..]) {
+                *v -= mean * self.at(n);
+            }
+        }
     }
 }
 

@@ -267,74 +267,157 @@ fn linear_window_sums(x: &[f64], w: usize, mut emit: impl FnMut(f64)) {
 /// ```
 ///
 /// The squares' differences are vectorisable; the running maximum of their
-/// prefix sums runs as four independent chains ([`max_prefix_sum`]); block
-/// totals T_b are summed afresh, so nothing accumulates across blocks.
+/// prefix sums runs as four independent chains ([`max_prefix_sum_of_differences`]);
+/// block totals T_b are summed afresh, so nothing accumulates across blocks.
 /// Requires `x.len() >= w >= 1`.
 fn max_linear_window_sum(x: &[f64], w: usize) -> f64 {
-    linear_block_scan(x, w).max_window_sum
+    let mut scan = BlockScan::new(w);
+    scan.push(x);
+    scan.finish().max_window_sum.unwrap_or(0.0)
 }
 
-/// What one pass of [`linear_block_scan`] yields.
+/// What [`BlockScan`] yields.
 #[derive(Debug, Clone, Copy)]
-struct BlockScan {
-    max_window_sum: f64,
+struct BlockScanResult {
+    /// `None` when fewer than `w` samples were pushed.
+    max_window_sum: Option<f64>,
     sum_of_squares: f64,
     sum_of_fourth_powers: f64,
     peak: f64,
 }
 
 /// [`max_linear_window_sum`] together with Σx², Σx⁴ and max|x|, in one pass
-/// over memory: each block of `w` samples (8 KB at 1 kHz, 1 s) is read once from
-/// RAM and its statistics computed while it sits in cache.
-fn linear_block_scan(x: &[f64], w: usize) -> BlockScan {
-    let (first, rest) = x.split_at(w);
-    let (mut sum_sq, mut sum_quad, mut peak) = block_statistics(first);
-    let mut previous_block = first;
-    let mut previous_total = sum_sq;
-    let mut best = previous_total;
-    let mut differences = vec![0.0_f64; w];
-    for block in rest.chunks(w) {
-        let d = &mut differences[..block.len()];
-        for ((d, c), p) in d.iter_mut().zip(block).zip(previous_block) {
-            *d = c * c - p * p;
+/// over memory, fed in consecutive pieces of any length: each block of `w`
+/// samples (8 KB at 1 kHz, 1 s) has its statistics computed while it sits in
+/// cache, and only the squares of the previous block are kept. Σx² and Σx⁴ are
+/// summed per block (four lanes, [`block_statistics_and_squares`]), then over
+/// blocks; the result does not depend on how the record is cut into pieces.
+struct BlockScan {
+    w: usize,
+    /// The current block, while it is incomplete.
+    pending: Vec<f64>,
+    /// x² of the current block (scratch).
+    squares: Vec<f64>,
+    /// x² of the previous complete block.
+    previous_squares: Vec<f64>,
+    /// T_{b−1}, Σ x² of the previous complete block.
+    previous_total: f64,
+    /// Whether a complete block was seen (then `previous_*` are set).
+    seen_block: bool,
+    best: f64,
+    sum_sq: f64,
+    sum_quad: f64,
+    peak: f64,
+}
+
+impl BlockScan {
+    /// Requires `w >= 1`.
+    fn new(w: usize) -> Self {
+        Self {
+            w,
+            pending: Vec::with_capacity(w),
+            squares: vec![0.0; w],
+            previous_squares: vec![0.0; w],
+            previous_total: 0.0,
+            seen_block: false,
+            best: f64::NEG_INFINITY,
+            sum_sq: 0.0,
+            sum_quad: 0.0,
+            peak: 0.0,
         }
-        best = best.max(previous_total + max_prefix_sum(d));
-        let (sq, quad, pk) = block_statistics(block);
-        sum_sq += sq;
-        sum_quad += quad;
-        peak = peak.max(pk);
-        previous_total = sq;
-        previous_block = block;
     }
-    BlockScan {
-        max_window_sum: best,
-        sum_of_squares: sum_sq,
-        sum_of_fourth_powers: sum_quad,
-        peak,
+
+    /// Adds the next samples of the record.
+    fn push(&mut self, mut x: &[f64]) {
+        if !self.pending.is_empty() {
+            let take = (self.w - self.pending.len()).min(x.len());
+            self.pending.extend_from_slice(&x[..take]);
+            x = &x[take..];
+            if self.pending.len() < self.w {
+                return;
+            }
+            let block = std::mem::take(&mut self.pending);
+            self.block(&block);
+            self.pending = block;
+            self.pending.clear();
+        }
+        let mut blocks = x.chunks_exact(self.w);
+        for block in &mut blocks {
+            self.block(block);
+        }
+        self.pending.extend_from_slice(blocks.remainder());
+    }
+
+    /// One block of `w` samples, or the final shorter one.
+    fn block(&mut self, block: &[f64]) {
+        let n = block.len();
+        let (sq, quad, pk) = block_statistics_and_squares(block, &mut self.squares[..n]);
+        if self.seen_block {
+            let rise =
+                max_prefix_sum_of_differences(&self.squares[..n], &self.previous_squares[..n]);
+            self.best = self.best.max(self.previous_total + rise);
+        } else if n == self.w {
+            // The first window is the first block.
+            self.best = sq;
+        }
+        self.sum_sq += sq;
+        self.sum_quad += quad;
+        if pk > self.peak {
+            self.peak = pk;
+        }
+        if n == self.w {
+            self.previous_total = sq;
+            self.seen_block = true;
+            std::mem::swap(&mut self.squares, &mut self.previous_squares);
+        }
+    }
+
+    fn finish(mut self) -> BlockScanResult {
+        let last = std::mem::take(&mut self.pending);
+        if !last.is_empty() {
+            self.block(&last);
+        }
+        BlockScanResult {
+            max_window_sum: self.seen_block.then_some(self.best),
+            sum_of_squares: self.sum_sq,
+            sum_of_fourth_powers: self.sum_quad,
+            peak: self.peak,
+        }
     }
 }
 
-/// (Σx², Σx⁴, max|x|) of one block, four lanes each.
-fn block_statistics(x: &[f64]) -> (f64, f64, f64) {
+/// (Σx², Σx⁴, max|x|) of one block, four lanes each, writing `squares[i] = x[i]²`
+/// (`squares.len() == x.len()`).
+fn block_statistics_and_squares(x: &[f64], squares: &mut [f64]) -> (f64, f64, f64) {
     let mut sq = [0.0_f64; 4];
     let mut quad = [0.0_f64; 4];
     let mut pk = [0.0_f64; 4];
     let chunks = x.chunks_exact(4);
     let rest = chunks.remainder();
-    for c in chunks {
+    let mut out = squares.chunks_exact_mut(4);
+    for (c, o) in chunks.zip(&mut out) {
         for k in 0..4 {
             let v = c[k];
             let q = v * v;
+            o[k] = q;
             sq[k] += q;
             quad[k] += q * q;
-            pk[k] = pk[k].max(v.abs());
+            // max without the NaN handling of f64::max (the same for these values).
+            let a = v.abs();
+            if a > pk[k] {
+                pk[k] = a;
+            }
         }
     }
-    for v in rest {
+    for (v, o) in rest.iter().zip(out.into_remainder()) {
         let q = v * v;
+        *o = q;
         sq[0] += q;
         quad[0] += q * q;
-        pk[0] = pk[0].max(v.abs());
+        let a = v.abs();
+        if a > pk[0] {
+            pk[0] = a;
+        }
     }
     (
         (sq[0] + sq[1]) + (sq[2] + sq[3]),
@@ -343,29 +426,34 @@ fn block_statistics(x: &[f64]) -> (f64, f64, f64) {
     )
 }
 
-/// max_j Σ_{i≤j} d[i] for a non-empty `d`, scanning four contiguous quarters in
-/// lockstep (four independent add chains instead of one) and joining them with
-/// the quarters' totals.
-fn max_prefix_sum(d: &[f64]) -> f64 {
-    let quarter = d.len() / 4;
-    let (a, rest) = d.split_at(quarter);
-    let (b, rest) = rest.split_at(quarter);
-    let (c, e) = rest.split_at(quarter);
+/// max_j Σ_{i≤j} (now[i] − before[i]) for non-empty slices of equal length,
+/// scanning four contiguous quarters in lockstep (four independent add chains
+/// instead of one) and joining them with the quarters' totals.
+fn max_prefix_sum_of_differences(now: &[f64], before: &[f64]) -> f64 {
+    let quarter = now.len() / 4;
+    let (n0, rest) = now.split_at(quarter);
+    let (n1, rest) = rest.split_at(quarter);
+    let (n2, n3) = rest.split_at(quarter);
+    let (b0, rest) = before.split_at(quarter);
+    let (b1, rest) = rest.split_at(quarter);
+    let (b2, b3) = rest.split_at(quarter);
     let mut sum = [0.0_f64; 4];
     let mut max = [f64::NEG_INFINITY; 4];
-    for (((va, vb), vc), ve) in a.iter().zip(b).zip(c).zip(e) {
-        sum[0] += va;
-        sum[1] += vb;
-        sum[2] += vc;
-        sum[3] += ve;
-        max[0] = max[0].max(sum[0]);
-        max[1] = max[1].max(sum[1]);
-        max[2] = max[2].max(sum[2]);
-        max[3] = max[3].max(sum[3]);
+    for i in 0..quarter {
+        let d = [n0[i] - b0[i], n1[i] - b1[i], n2[i] - b2[i], n3[i] - b3[i]];
+        for k in 0..4 {
+            sum[k] += d[k];
+            // max without the NaN handling of f64::max (the same for these values).
+            if sum[k] > max[k] {
+                max[k] = sum[k];
+            }
+        }
     }
-    for v in &e[quarter..] {
-        sum[3] += v;
-        max[3] = max[3].max(sum[3]);
+    for (v, p) in n3[quarter..].iter().zip(&b3[quarter..]) {
+        sum[3] += v - p;
+        if sum[3] > max[3] {
+            max[3] = sum[3];
+        }
     }
     let mut offset = 0.0;
     let mut best = f64::NEG_INFINITY;
@@ -440,39 +528,75 @@ pub(crate) struct WeightedMetrics {
     pub mtvv_m_s2: Option<f64>,
 }
 
-/// r.m.s., peak, VDV and MTVV of one weighted history. Requires a non-empty `x`
-/// and a validated window (`w >= 1`).
-pub(crate) fn weighted_metrics(
-    x: &[f64],
+/// r.m.s., peak, VDV and MTVV of one weighted history, accumulated from
+/// consecutive pieces of it ([`Self::push`]) so that the history need not be
+/// stored: same definitions as [`rms`], [`peak`], [`vdv`] and [`mtvv`].
+pub(crate) struct WeightedMetricsScan {
     sample_rate: SampleRate,
-    integration_time_s: f64,
     method: RunningRms,
-) -> Result<WeightedMetrics> {
-    require_samples(x, 1)?;
-    let w = window_samples(integration_time_s, sample_rate)?;
-    let n = x.len() as f64;
-    let finish = |sum_sq: f64, sum_quad: f64, peak: f64, mtvv_m_s2| WeightedMetrics {
-        rms_m_s2: (sum_sq / n).sqrt(),
-        peak_m_s2: peak,
-        vdv_m_s1_75: (sum_quad * sample_rate.period_s()).powf(0.25),
-        mtvv_m_s2,
-    };
-    if method == RunningRms::Linear && x.len() >= w {
-        let scan = linear_block_scan(x, w);
-        let mtvv = (scan.max_window_sum.max(0.0) / w as f64).sqrt();
-        return Ok(finish(
-            scan.sum_of_squares,
-            scan.sum_of_fourth_powers,
-            scan.peak,
-            Some(mtvv),
-        ));
+    samples: usize,
+    blocks: BlockScan,
+    /// α, 1 − α, the current and the largest mean square (exponential only).
+    exponential: Option<(f64, f64, f64, f64)>,
+}
+
+impl WeightedMetricsScan {
+    /// # Errors
+    /// As [`running_rms`] for a bad `integration_time_s`.
+    pub(crate) fn new(
+        sample_rate: SampleRate,
+        integration_time_s: f64,
+        method: RunningRms,
+    ) -> Result<Self> {
+        let w = window_samples(integration_time_s, sample_rate)?;
+        let exponential = (method == RunningRms::Exponential).then(|| {
+            let (alpha, gain) = exponential_coefficients(integration_time_s, sample_rate);
+            (alpha, gain, 0.0, 0.0)
+        });
+        Ok(Self {
+            sample_rate,
+            method,
+            samples: 0,
+            blocks: BlockScan::new(w),
+            exponential,
+        })
     }
-    let (sum_sq, sum_quad, peak) = block_statistics(x);
-    let mtvv_m_s2 = match method {
-        RunningRms::Linear => None,
-        RunningRms::Exponential => {
-            Some(max_exponential_mean_square(x, integration_time_s, sample_rate).sqrt())
+
+    /// Adds the next samples of the weighted history.
+    pub(crate) fn push(&mut self, x: &[f64]) {
+        self.samples += x.len();
+        self.blocks.push(x);
+        if let Some((alpha, gain, m, best)) = &mut self.exponential {
+            for v in x {
+                *m = *alpha * *m + *gain * v * v;
+                *best = best.max(*m);
+            }
         }
-    };
-    Ok(finish(sum_sq, sum_quad, peak, mtvv_m_s2))
+    }
+
+    /// The statistics of everything pushed.
+    ///
+    /// # Errors
+    /// [`Error::InsufficientData`] when nothing was pushed.
+    pub(crate) fn finish(self) -> Result<WeightedMetrics> {
+        if self.samples == 0 {
+            return Err(Error::InsufficientData {
+                parameter: "samples".into(),
+                needed: 1,
+                got: 0,
+            });
+        }
+        let w = self.blocks.w;
+        let scan = self.blocks.finish();
+        let mtvv_m_s2 = match (self.method, self.exponential) {
+            (RunningRms::Exponential, Some((_, _, _, best))) => Some(best.sqrt()),
+            _ => scan.max_window_sum.map(|s| (s.max(0.0) / w as f64).sqrt()),
+        };
+        Ok(WeightedMetrics {
+            rms_m_s2: (scan.sum_of_squares / self.samples as f64).sqrt(),
+            peak_m_s2: scan.peak,
+            vdv_m_s1_75: (scan.sum_of_fourth_powers * self.sample_rate.period_s()).powf(0.25),
+            mtvv_m_s2,
+        })
+    }
 }

@@ -4,7 +4,7 @@
 use realfft::num_complex::Complex;
 use serde::Serialize;
 
-use super::planner::{SegmentTransform, SpectrumPlanner, one_sided_factor};
+use super::planner::{PairedPowerTransform, SpectrumPlanner, one_sided_factor, separate};
 use super::welch::{WelchConfig, bin_frequencies, rename_samples, window_sums};
 use crate::units::SampleRate;
 use crate::{Error, Result};
@@ -160,20 +160,33 @@ pub fn cross_spectrum(
 
     let n = config.segment_len;
     let bins = n / 2 + 1;
-    let mut tx = SegmentTransform::new(planner, config.window, n, config.detrend);
-    let mut ty = SegmentTransform::new(planner, config.window, n, config.detrend);
-    let mut gxx = vec![0.0; bins];
-    let mut gyy = vec![0.0; bins];
+    // Two segments of each record per complex FFT, as in `welch` (G_xx and G_yy
+    // are its sums exactly); X_i, Y_i are separated from the packed spectra for G_xy.
+    let mut tx = PairedPowerTransform::new(planner, config.window, n, config.detrend);
+    let mut ty = PairedPowerTransform::new(planner, config.window, n, config.detrend);
     let mut gxy = vec![Complex::new(0.0, 0.0); bins];
-    for i in 0..segments {
-        let x = tx.process(config.segment(input, i))?;
-        let y = ty.process(config.segment(output, i))?;
-        for k in 0..bins {
-            gxx[k] += x[k].norm_sqr();
-            gyy[k] += y[k].norm_sqr();
-            gxy[k] += x[k].conj() * y[k];
+    for i in (0..segments).step_by(2) {
+        let pair = i + 1 < segments;
+        let zx = tx.accumulate(
+            config.segment(input, i),
+            pair.then(|| config.segment(input, i + 1)),
+        )?;
+        let zy = ty.accumulate(
+            config.segment(output, i),
+            pair.then(|| config.segment(output, i + 1)),
+        )?;
+        for (k, g) in gxy.iter_mut().enumerate() {
+            let m = (n - k) % n;
+            let (xa, xb) = separate(zx[k], zx[m]);
+            let (ya, yb) = separate(zy[k], zy[m]);
+            *g += xa.conj() * ya;
+            if pair {
+                *g += xb.conj() * yb;
+            }
         }
     }
+    let gxx = tx.segment_power_sums();
+    let gyy = ty.segment_power_sums();
     let (_, s2) = window_sums(tx.window());
     let scale = 1.0 / (sample_rate.hz() * s2 * segments as f64);
     let factor = |k: usize| scale * one_sided_factor(k, n);

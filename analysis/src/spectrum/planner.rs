@@ -6,12 +6,14 @@ use std::sync::Arc;
 
 use realfft::num_complex::Complex;
 use realfft::{RealFftPlanner, RealToComplex};
+use rustfft::{Fft, FftPlanner};
 
-use super::window::{Detrend, Window, centred_ramp, detrend_and_window};
+use super::window::{Detrend, Window, centred_ramp, detrend_and_window, segment_trend};
 use crate::{Error, Result};
 
-/// Caches real-to-complex FFT plans (realfft / RustFFT) and window coefficients
-/// by length, so repeated spectra of the same segment length reuse them.
+/// Caches FFT plans (realfft / RustFFT: real-to-complex, and complex for the
+/// two-segments-at-once transform of [`welch`](super::welch)) and window
+/// coefficients by length, so repeated spectra of the same segment length reuse them.
 ///
 /// Build one per thread (or per request worker) and pass it to every call; the
 /// RustFFT documentation asks for one planner reused, because plans share
@@ -43,17 +45,34 @@ use crate::{Error, Result};
 ///
 /// Not `Sync`-shared by design: wrap it in a `Mutex` if threads must share one,
 /// and lock it only inside blocking work.
-#[derive(Default)]
 pub struct SpectrumPlanner {
     fft: RealFftPlanner<f64>,
+    complex_fft: FftPlanner<f64>,
     plans: HashMap<usize, Arc<dyn RealToComplex<f64>>>,
+    complex_plans: HashMap<usize, Arc<dyn Fft<f64>>>,
     windows: HashMap<(Window, usize), Arc<[f64]>>,
+}
+
+impl Default for SpectrumPlanner {
+    fn default() -> Self {
+        Self {
+            fft: RealFftPlanner::new(),
+            complex_fft: FftPlanner::new(),
+            plans: HashMap::new(),
+            complex_plans: HashMap::new(),
+            windows: HashMap::new(),
+        }
+    }
 }
 
 impl std::fmt::Debug for SpectrumPlanner {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SpectrumPlanner")
             .field("plan_lengths", &self.plans.keys().collect::<Vec<_>>())
+            .field(
+                "complex_plan_lengths",
+                &self.complex_plans.keys().collect::<Vec<_>>(),
+            )
             .field("windows", &self.windows.keys().collect::<Vec<_>>())
             .finish()
     }
@@ -82,6 +101,19 @@ impl SpectrumPlanner {
         )
     }
 
+    /// The forward complex FFT of length `len`, cached as [`Self::real_fft`].
+    pub(crate) fn complex_fft(&mut self, len: usize) -> Arc<dyn Fft<f64>> {
+        if len > Self::MAX_CACHED_LEN {
+            return FftPlanner::new().plan_fft_forward(len);
+        }
+        let fft = &mut self.complex_fft;
+        Arc::clone(
+            self.complex_plans
+                .entry(len)
+                .or_insert_with(|| fft.plan_fft_forward(len)),
+        )
+    }
+
     /// The periodic window `window` of length `len`: computed once and shared for
     /// `len ≤ MAX_CACHED_LEN`, computed afresh above.
     pub fn window(&mut self, window: Window, len: usize) -> Arc<[f64]> {
@@ -95,9 +127,15 @@ impl SpectrumPlanner {
         )
     }
 
-    /// Number of distinct FFT lengths held in the cache.
+    /// Number of distinct FFT lengths held in the cache (a length planned both
+    /// as a real and as a complex FFT counts once).
     pub fn cached_plans(&self) -> usize {
         self.plans.len()
+            + self
+                .complex_plans
+                .keys()
+                .filter(|len| !self.plans.contains_key(len))
+                .count()
     }
 
     /// Drops every cached plan and window.
@@ -175,6 +213,147 @@ impl SegmentTransform {
             .map_err(|e| Error::invalid("segment_len", format!("FFT failed: {e}")))?;
         Ok(&self.output)
     }
+}
+
+/// Two segments → detrend → window → one complex FFT, accumulating the power
+/// spectra of both: Welch's sum of periodograms at the cost of one complex FFT
+/// per pair of segments instead of two real FFTs (and no real-FFT split pass).
+///
+/// ```text
+/// z[j] = w[j] a'[j] + i w[j] b'[j],   Z = DFT_N(z)            (a', b' detrended)
+/// A[k] = (Z[k] + conj Z[N−k]) / 2,    B[k] = (Z[k] − conj Z[N−k]) / 2i
+/// |A[k]|² + |B[k]|² = (|Z[k]|² + |Z[(N−k) mod N]|²) / 2        (|u+v|² + |u−v|² = 2|u|² + 2|v|²)
+/// ```
+///
+/// with A, B the DFTs of the windowed real segments. A lone last segment is
+/// paired with zeros (B = 0), for which the identity holds as well. Only the
+/// sums `|Z[k]|²` over pairs are kept, as (Σ Re², Σ Im²) per bin.
+pub(crate) struct PairedPowerTransform {
+    fft: Arc<dyn Fft<f64>>,
+    window: Arc<[f64]>,
+    detrend: Detrend,
+    ramp: Vec<f64>,
+    ramp_norm: f64,
+    input: Vec<Complex<f64>>,
+    output: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+    /// (Σ Re² Z[k], Σ Im² Z[k]) over the pairs so far, k = 0 … N−1.
+    power: Vec<Complex<f64>>,
+}
+
+impl PairedPowerTransform {
+    pub(crate) fn new(
+        planner: &mut SpectrumPlanner,
+        window: Window,
+        len: usize,
+        detrend: Detrend,
+    ) -> Self {
+        let fft = planner.complex_fft(len);
+        let window = planner.window(window, len);
+        let (ramp, ramp_norm) = if detrend == Detrend::Linear {
+            centred_ramp(len)
+        } else {
+            (Vec::new(), 0.0)
+        };
+        let zero = Complex::new(0.0, 0.0);
+        let scratch = vec![zero; fft.get_outofplace_scratch_len()];
+        Self {
+            fft,
+            window,
+            detrend,
+            ramp,
+            ramp_norm,
+            input: vec![zero; len],
+            output: vec![zero; len],
+            scratch,
+            power: vec![zero; len],
+        }
+    }
+
+    /// The window coefficients in use.
+    pub(crate) fn window(&self) -> &[f64] {
+        &self.window
+    }
+
+    /// Adds `|A[k]|² + |B[k]|²` of segments `a` and `b` (or `|A[k]|²` alone) to the
+    /// sums; returns Z, all N bins, from which [`separate`] recovers A and B.
+    pub(crate) fn accumulate(&mut self, a: &[f64], b: Option<&[f64]>) -> Result<&[Complex<f64>]> {
+        let len = self.input.len();
+        for segment in std::iter::once(a).chain(b) {
+            if segment.len() != len {
+                return Err(Error::DimensionMismatch {
+                    parameter: "segment".into(),
+                    expected: format!("{len} samples"),
+                    got: format!("{} samples", segment.len()),
+                });
+            }
+        }
+        let (ramp, norm) = (&self.ramp[..], self.ramp_norm);
+        let (mean_a, slope_a) = segment_trend(self.detrend, a, ramp, norm);
+        let window = &self.window[..];
+        match b {
+            Some(b) => {
+                let (mean_b, slope_b) = segment_trend(self.detrend, b, ramp, norm);
+                if self.detrend == Detrend::Linear {
+                    for ((((z, &x), &y), &w), &t) in
+                        self.input.iter_mut().zip(a).zip(b).zip(window).zip(ramp)
+                    {
+                        *z = Complex::new(
+                            (x - mean_a - slope_a * t) * w,
+                            (y - mean_b - slope_b * t) * w,
+                        );
+                    }
+                } else {
+                    for (((z, &x), &y), &w) in self.input.iter_mut().zip(a).zip(b).zip(window) {
+                        *z = Complex::new((x - mean_a) * w, (y - mean_b) * w);
+                    }
+                }
+            }
+            None => {
+                if self.detrend == Detrend::Linear {
+                    for (((z, &x), &w), &t) in self.input.iter_mut().zip(a).zip(window).zip(ramp) {
+                        *z = Complex::new((x - mean_a - slope_a * t) * w, 0.0);
+                    }
+                } else {
+                    for ((z, &x), &w) in self.input.iter_mut().zip(a).zip(window) {
+                        *z = Complex::new((x - mean_a) * w, 0.0);
+                    }
+                }
+            }
+        }
+        self.fft.process_outofplace_with_scratch(
+            &mut self.input,
+            &mut self.output,
+            &mut self.scratch,
+        );
+        for (p, z) in self.power.iter_mut().zip(&self.output) {
+            p.re += z.re * z.re;
+            p.im += z.im * z.im;
+        }
+        Ok(&self.output)
+    }
+
+    /// Σ over the segments accumulated of `|X_i[k]|²`, `k = 0 … ⌊N/2⌋`
+    /// (two-sided values; the caller applies the one-sided factor).
+    pub(crate) fn segment_power_sums(&self) -> Vec<f64> {
+        let len = self.power.len();
+        let at = |k: usize| self.power[k].re + self.power[k].im;
+        (0..=len / 2)
+            .map(|k| 0.5 * (at(k) + at((len - k) % len)))
+            .collect()
+    }
+}
+
+/// (A[k], B[k]) from Z[k] and Z[(N−k) mod N] of a [`PairedPowerTransform`]:
+/// `A = (Z[k] + conj Z[N−k]) / 2`, `B = (Z[k] − conj Z[N−k]) / 2i`.
+pub(crate) fn separate(z_k: Complex<f64>, z_minus_k: Complex<f64>) -> (Complex<f64>, Complex<f64>) {
+    let mirror = z_minus_k.conj();
+    let sum = z_k + mirror;
+    let difference = z_k - mirror;
+    (
+        Complex::new(0.5 * sum.re, 0.5 * sum.im),
+        Complex::new(0.5 * difference.im, -0.5 * difference.re),
+    )
 }
 
 /// Multiplier that turns two-sided |X_k|² into one-sided values: 2 for every bin

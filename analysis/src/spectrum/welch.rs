@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::planner::{SegmentTransform, SpectrumPlanner, one_sided_factor};
+use super::planner::{PairedPowerTransform, SegmentTransform, SpectrumPlanner, one_sided_factor};
 use super::window::{Detrend, Window};
 use crate::signal::{Triaxial, check_finite};
 use crate::units::SampleRate;
@@ -170,8 +170,10 @@ impl Psd {
 /// ([`WelchConfig::default`]). Unlike scipy, a record shorter than one segment
 /// is an error instead of a silently shortened segment.
 ///
-/// Cost: one real FFT of `segment_len` per segment and no allocation per
-/// segment; 3.6 M samples (1 h at 1 kHz) take a few tens of milliseconds in a
+/// Cost: one complex FFT of `segment_len` per *pair* of segments (the two
+/// detrended, windowed segments as real and imaginary parts; `|A|² + |B|² =
+/// (|Z[k]|² + |Z[N−k]|²) / 2` separates their powers without a split pass) and no
+/// allocation per segment; 3.6 M samples (1 h at 1 kHz) take ≈ 20 ms in a
 /// release build.
 ///
 /// # Errors
@@ -199,14 +201,14 @@ pub fn welch(
 ) -> Result<Psd> {
     let segments = config.check_record("samples", samples)?;
     let n = config.segment_len;
-    let mut transform = SegmentTransform::new(planner, config.window, n, config.detrend);
-    let mut power = vec![0.0; n / 2 + 1];
-    for i in 0..segments {
-        let spectrum = transform.process(config.segment(samples, i))?;
-        for (p, x) in power.iter_mut().zip(spectrum) {
-            *p += x.norm_sqr();
-        }
+    // Two segments per complex FFT (PairedPowerTransform): Σ_i |X_i[k]|² exactly,
+    // up to rounding.
+    let mut transform = PairedPowerTransform::new(planner, config.window, n, config.detrend);
+    for i in (0..segments).step_by(2) {
+        let second = (i + 1 < segments).then(|| config.segment(samples, i + 1));
+        transform.accumulate(config.segment(samples, i), second)?;
     }
+    let mut power = transform.segment_power_sums();
     let (s1, s2) = window_sums(transform.window());
     let scale = 1.0 / (sample_rate.hz() * s2 * segments as f64);
     for (k, p) in power.iter_mut().enumerate() {

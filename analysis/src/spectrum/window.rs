@@ -143,6 +143,7 @@ pub(crate) fn detrend_and_window(
     ramp_norm: f64,
     out: &mut [f64],
 ) {
+    let (mean, slope) = segment_trend(detrend, segment, ramp, ramp_norm);
     match detrend {
         Detrend::None => {
             for ((o, &x), &w) in out.iter_mut().zip(segment).zip(window) {
@@ -150,24 +151,75 @@ pub(crate) fn detrend_and_window(
             }
         }
         Detrend::Constant => {
-            let mean = segment.iter().sum::<f64>() / segment.len() as f64;
             for ((o, &x), &w) in out.iter_mut().zip(segment).zip(window) {
                 *o = (x - mean) * w;
             }
         }
         Detrend::Linear => {
-            let mean = segment.iter().sum::<f64>() / segment.len() as f64;
-            // Least-squares slope against the centred sample index.
-            let slope = if ramp_norm > 0.0 {
-                segment.iter().zip(ramp).map(|(&x, &t)| x * t).sum::<f64>() / ramp_norm
-            } else {
-                0.0
-            };
             for (((o, &x), &w), &t) in out.iter_mut().zip(segment).zip(window).zip(ramp) {
                 *o = (x - mean - slope * t) * w;
             }
         }
     }
+}
+
+/// The trend `detrend` removes from `segment`, as (mean, slope): `x'[j] = x[j] −
+/// mean − slope · ramp[j]` (module docs; mean = slope = 0 for `None`, slope = 0
+/// for `Constant`). `ramp` and `ramp_norm` as for [`detrend_and_window`].
+pub(crate) fn segment_trend(
+    detrend: Detrend,
+    segment: &[f64],
+    ramp: &[f64],
+    ramp_norm: f64,
+) -> (f64, f64) {
+    let mean = || lane_dot(segment, None) / segment.len() as f64;
+    match detrend {
+        Detrend::None => (0.0, 0.0),
+        Detrend::Constant => (mean(), 0.0),
+        Detrend::Linear => {
+            // Least-squares slope against the centred sample index.
+            let slope = if ramp_norm > 0.0 {
+                lane_dot(segment, Some(ramp)) / ramp_norm
+            } else {
+                0.0
+            };
+            (mean(), slope)
+        }
+    }
+}
+
+/// Σ x[j] (`y` = `None`) or Σ x[j]·y[j], in four interleaved partial sums
+/// (four independent add chains, which the compiler keeps in vector lanes)
+/// joined pairwise, plus the remainder.
+fn lane_dot(x: &[f64], y: Option<&[f64]>) -> f64 {
+    let mut acc = [0.0_f64; 4];
+    let mut tail = 0.0;
+    match y {
+        None => {
+            let chunks = x.chunks_exact(4);
+            tail += chunks.remainder().iter().sum::<f64>();
+            for c in chunks {
+                for (a, v) in acc.iter_mut().zip(c) {
+                    *a += v;
+                }
+            }
+        }
+        Some(y) => {
+            let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+            tail += xc
+                .remainder()
+                .iter()
+                .zip(yc.remainder())
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
+            for (c, d) in xc.zip(yc) {
+                for ((a, v), t) in acc.iter_mut().zip(c).zip(d) {
+                    *a += v * t;
+                }
+            }
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// The centred index ramp `j − (n−1)/2` and its sum of squares, for linear detrending.

@@ -223,6 +223,16 @@ impl WeightingFilter {
     /// so that one buffer can serve many records without reallocation.
     pub fn apply_into(&self, samples: &[f64], out: &mut Vec<f64>) {
         out.clear();
+        out.reserve(samples.len());
+        self.apply_in_pieces(samples, |_, piece| out.extend_from_slice(piece));
+    }
+
+    /// [`Self::apply`] delivered piece by piece, without storing the weighted
+    /// history: `sink(first, piece)` receives y[first … first + piece.len()), in
+    /// order, the pieces covering 0 … len−1 (at most one overlap-save block each,
+    /// ≈ 7000 samples for Wh at 1 kHz). `sink` may modify a piece in place; it is
+    /// scratch.
+    pub(crate) fn apply_in_pieces(&self, samples: &[f64], sink: impl FnMut(usize, &mut [f64])) {
         if samples.is_empty() {
             return;
         }
@@ -233,11 +243,12 @@ impl WeightingFilter {
             let block_len = best_block_len(useful).min(needed_block.max(2));
             let mut planner = RealFftPlanner::<f64>::new();
             if let Ok(short) = Convolver::new(&mut planner, &self.taps[..useful], block_len) {
-                short.convolve_into(samples, self.anticausal, out);
+                short.convolve_pieces(samples, self.anticausal, sink);
                 return;
             }
         }
-        self.convolver.convolve_into(samples, self.anticausal, out);
+        self.convolver
+            .convolve_pieces(samples, self.anticausal, sink);
     }
 
     /// The weighting this filter realises.
@@ -443,17 +454,21 @@ impl Convolver {
     }
 
     /// y[n] = z[n + shift], z = taps ∗ x (full linear convolution), n = 0 … len−1,
-    /// written to `output` (cleared first).
-    fn convolve_into(&self, samples: &[f64], shift: usize, output: &mut Vec<f64>) {
+    /// handed to `sink(n0, y[n0 … n0 + count))` one block at a time, in order.
+    fn convolve_pieces(
+        &self,
+        samples: &[f64],
+        shift: usize,
+        mut sink: impl FnMut(usize, &mut [f64]),
+    ) {
         let len = samples.len();
         let n_fft = self.block_len;
         let half = n_fft / 2;
         let history = self.taps_len - 1;
         let valid = n_fft - history;
-        output.clear();
-        output.reserve(len);
         let zero = Complex64::new(0.0, 0.0);
         let mut block = vec![zero; half];
+        let mut piece = vec![0.0; valid.min(len)];
         let mut scratch = vec![
             zero;
             self.forward
@@ -470,7 +485,9 @@ impl Convolver {
             self.inverse.process_with_scratch(&mut block, &mut scratch);
             let first_out = z0 - shift;
             let count = valid.min(len - first_out);
-            extend_unpacked(output, &block, history, history + count);
+            let piece = &mut piece[..count];
+            unpack(&block, history, piece);
+            sink(first_out, piece);
             z0 += valid;
         }
     }
@@ -524,18 +541,25 @@ fn fill_packed(block: &mut [Complex64], samples: &[f64], start: isize) {
     }
 }
 
-/// Appends y[from … to) to `output`, with y[2n] = block[n].re, y[2n+1] = block[n].im.
-fn extend_unpacked(output: &mut Vec<f64>, block: &[Complex64], from: usize, to: usize) {
-    let mut from = from;
-    if from >= to {
-        return;
+/// Writes y[from … from + out.len()) to `out`, with y[2n] = block[n].re,
+/// y[2n+1] = block[n].im.
+fn unpack(block: &[Complex64], from: usize, out: &mut [f64]) {
+    let mut n = from / 2;
+    let out = match out.split_first_mut() {
+        Some((first, rest)) if !from.is_multiple_of(2) => {
+            *first = block[n].im;
+            n += 1;
+            rest
+        }
+        _ => out,
+    };
+    let whole = out.len() / 2;
+    let mut pairs = out.chunks_exact_mut(2);
+    for (pair, c) in (&mut pairs).zip(&block[n..n + whole]) {
+        pair[0] = c.re;
+        pair[1] = c.im;
     }
-    if !from.is_multiple_of(2) {
-        output.push(block[from / 2].im);
-        from += 1;
-    }
-    output.extend(block[from / 2..to / 2].iter().flat_map(|c| [c.re, c.im]));
-    if !to.is_multiple_of(2) && to > from {
-        output.push(block[to / 2].re);
+    if let [last] = pairs.into_remainder() {
+        *last = block[n + whole].re;
     }
 }
