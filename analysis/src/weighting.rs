@@ -14,9 +14,14 @@
 //! ```
 //!
 //! `Hs` tends to `(w5/w6)²` at low frequency and to 1 at high frequency: written with
-//! monic polynomials it is `(s² + w5 s/Q5 + w5²) / (s² + w6 s/Q6 + w6²)`. This is
-//! the reading that reproduces the printed tables (ISO 8041-1 Table B.8: Wk = 0.4825
-//! at 1 Hz).
+//! monic polynomials it is `(s² + w5 s/Q5 + w5²) / (s² + w6 s/Q6 + w6²)`, with *no*
+//! prefactor. This normalised form (ISO 8041-1 Annex B) is what
+//! `WeightingParameters::response_at_hz` computes, and it reproduces the printed
+//! tables: ISO 8041-1 Table B.8 gives Wk = 0.4825 at 1 Hz, and this code 0.48247.
+//! The project's `domain.md` §2 prints `Hs = (w5/w6)² (s² + w5 s/Q5 + w5²) / (s² +
+//! w6 s/Q6 + w6²)`, the prefactor *and* the monic polynomials: read literally that
+//! multiplies Hs by (w5/w6)² = (2.37/3.35)² = 0.5005 for Wk and gives 0.2415 at 1 Hz,
+//! half the standard's value. Do not "fix" the code to that printed formula.
 //!
 //! | W  | use                          | f1 Hz    | f2 Hz    | f3 Hz  | f4 Hz  | Q4   | f5 Hz  | Q5   | f6 Hz | Q6   | K     |
 //! |----|------------------------------|----------|----------|--------|--------|------|--------|------|-------|------|-------|
@@ -278,6 +283,10 @@ impl WeightingParameters {
         }
         h /= quadratic(self.f4_hz, self.q4);
         if self.f5_hz.is_finite() && self.f6_hz.is_finite() {
+            // (w5/w6)² · (1 + s/(Q5 w5) + (s/w5)²) / (1 + s/(Q6 w6) + (s/w6)²) is the
+            // monic ratio (s² + w5 s/Q5 + w5²) / (s² + w6 s/Q6 + w6²): ISO 8041-1 Annex B,
+            // Wk(1 Hz) = 0.4825. domain.md §2 prints the prefactor in front of the monic
+            // ratio, which would apply (w5/w6)² twice: Wk(1 Hz) = 0.2415 (module docs).
             let ratio = self.f5_hz / self.f6_hz;
             h *= ratio * ratio * quadratic(self.f5_hz, self.q5) / quadratic(self.f6_hz, self.q6);
         }
