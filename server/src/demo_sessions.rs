@@ -57,6 +57,7 @@ pub async fn load_for_subject(db: &Db, subject_id: i64, code: &str) -> anyhow::R
                     sensor_id: None,
                     sample_rate_hz: DEMO_RATE_HZ,
                     axis_orientation: String::new(),
+                    calibration: None,
                 },
             )
             .await?;

@@ -4,6 +4,7 @@
 
 pub mod analyses;
 pub mod auth;
+pub mod calibration;
 pub mod cli;
 pub mod commands;
 pub mod config;

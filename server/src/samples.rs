@@ -63,24 +63,56 @@ pub async fn append(
 }
 
 /// Appends a WebSocket ingest batch exactly once: the batch row and its chunks in one
-/// transaction. `Ok(false)` when batch `seq` was already committed (nothing stored).
+/// transaction (announced to the other replicas as from `origin`, see `live`).
+/// `Ok(false)` when batch `seq` was already committed (nothing stored).
 pub async fn append_batch(
     db: &Db,
     stream_id: i64,
     seq: i64,
     block: &SampleBlock,
     quantum_m_s2: f64,
+    origin: u64,
 ) -> Result<bool, SampleError> {
     let chunks = if block.is_empty() {
         Vec::new()
     } else {
         encode(block, quantum_m_s2)?
     };
-    Ok(db::samples::append_batch(db, stream_id, seq, block.len() as i64, &chunks).await?)
+    Ok(db::samples::append_batch(db, stream_id, seq, block.len() as i64, &chunks, origin).await?)
 }
 
-/// The stream's samples with `from_s ≤ t ≤ to_s` (unbounded ends when `None`).
+/// The stream's samples with `from_s ≤ t ≤ to_s` (unbounded ends when `None`), with the
+/// stream's calibration applied (what analyses, exports and viewers see).
 pub async fn read(
+    db: &Db,
+    stream_id: i64,
+    from_s: Option<f64>,
+    to_s: Option<f64>,
+) -> Result<SampleBlock, SampleError> {
+    let mut block = read_raw(db, stream_id, from_s, to_s).await?;
+    if let Some(c) = db::streams::calibration(db, stream_id).await? {
+        crate::calibration::apply(&mut block, &c);
+    }
+    Ok(block)
+}
+
+/// The samples of stored chunks `first..first + count` (one ingest batch), calibrated.
+pub async fn read_chunk_range(
+    db: &Db,
+    stream_id: i64,
+    first: i64,
+    count: i64,
+) -> Result<SampleBlock, SampleError> {
+    let chunks = db::samples::chunk_range(db, stream_id, first, count).await?;
+    let mut block = decode(&chunks)?;
+    if let Some(c) = db::streams::calibration(db, stream_id).await? {
+        crate::calibration::apply(&mut block, &c);
+    }
+    Ok(block)
+}
+
+/// As [`read`], without the calibration: the values as received.
+pub async fn read_raw(
     db: &Db,
     stream_id: i64,
     from_s: Option<f64>,
@@ -114,13 +146,23 @@ pub fn decimate(block: &SampleBlock, max_points: usize) -> Result<SampleBlock, a
     Ok(out)
 }
 
-/// A hash of a stream's stored chunks (all of them, in order): what an analysis was computed from.
-pub fn input_hash(chunks: &[StoredChunk]) -> String {
+/// A hash of a stream's stored chunks (all of them, in order) and the calibration applied
+/// to them: what an analysis was computed from.
+pub fn input_hash(
+    chunks: &[StoredChunk],
+    calibration: Option<&crate::domain::Calibration>,
+) -> String {
     use sha2::{Digest, Sha256};
     let mut hasher = Sha256::new();
     for c in chunks {
         hasher.update(c.seq.to_le_bytes());
         hasher.update(&c.payload);
+    }
+    if let Some(c) = calibration {
+        hasher.update(b"calibration");
+        for v in c.offset_m_s2.iter().chain(&c.gain) {
+            hasher.update(v.to_le_bytes());
+        }
     }
     hasher
         .finalize()

@@ -62,6 +62,14 @@ impl Application {
         shutdown: impl std::future::Future<Output = ()> + Send + 'static,
     ) -> anyhow::Result<()> {
         let db = self.state.db.clone();
+        if let Db::Postgres(pool) = &db {
+            // Live fan-out between replicas; ends when the pool is closed below.
+            tokio::spawn(crate::live::listen(
+                pool.clone(),
+                db.clone(),
+                self.state.live.clone(),
+            ));
+        }
         let app = crate::http::app(self.state);
         axum::serve(
             self.listener,

@@ -59,7 +59,8 @@ pub async fn stored_bytes(db: &Db, stream_id: i64) -> Result<i64, sqlx::Error> {
 }
 
 /// Inserts `chunks` after the stream's last chunk, inside the open transaction `tx`
-/// (a macro because the transaction's type differs per backend).
+/// (a macro because the transaction's type differs per backend); evaluates to the
+/// sequence number of the first.
 macro_rules! insert_chunks {
     ($tx:ident, $stream_id:expr, $chunks:expr) => {{
         let first: i64 = sqlx::query_scalar(
@@ -83,6 +84,7 @@ macro_rules! insert_chunks {
             .execute(&mut *$tx)
             .await?;
         }
+        first
     }};
 }
 
@@ -105,15 +107,37 @@ pub async fn next_batch_seq(db: &Db, stream_id: i64) -> Result<i64, sqlx::Error>
     .await)
 }
 
+/// The chunks of a stream with `first ≤ seq < first + count`, in order.
+pub async fn chunk_range(
+    db: &Db,
+    stream_id: i64,
+    first: i64,
+    count: i64,
+) -> Result<Vec<StoredChunk>, sqlx::Error> {
+    on_pool!(db, pool => sqlx::query_as::<_, StoredChunk>(
+        "select seq, t_start_s, t_end_s, sample_count, codec_version, payload from sample_chunks \
+         where stream_id = $1 and seq >= $2 and seq < $3 order by seq",
+    )
+    .bind(stream_id)
+    .bind(first)
+    .bind(first + count)
+    .fetch_all(pool)
+    .await)
+}
+
 /// Stores an ingest batch and its chunks in one transaction. Returns false, storing
-/// nothing, when the batch was already committed (a resent duplicate).
+/// nothing, when the batch was already committed (a resent duplicate). On PostgreSQL
+/// the same transaction notifies the other replicas ([`crate::live::BatchNotice`]
+/// from `origin`), so the notice is delivered exactly when the batch commits.
 pub async fn append_batch(
     db: &Db,
     stream_id: i64,
     seq: i64,
     sample_count: i64,
     chunks: &[StoredChunk],
+    origin: u64,
 ) -> Result<bool, sqlx::Error> {
+    let notify = matches!(db, Db::Postgres(_));
     let stored = crate::in_transaction!(db, tx => {
         let inserted = sqlx::query(
             "insert into ingest_batches (stream_id, seq, sample_count, committed_at) values ($1, $2, $3, $4) \
@@ -127,7 +151,17 @@ pub async fn append_batch(
         .await?
         .rows_affected();
         if inserted == 1 {
-            insert_chunks!(tx, stream_id, chunks);
+            let first_chunk = insert_chunks!(tx, stream_id, chunks);
+            if notify {
+                let notice = crate::live::BatchNotice {
+                    origin, stream_id, seq, first_chunk, chunks: chunks.len() as i64,
+                };
+                sqlx::query("select pg_notify($1, $2)")
+                    .bind(crate::live::NOTIFY_CHANNEL)
+                    .bind(serde_json::to_string(&notice).unwrap_or_default())
+                    .execute(&mut *tx)
+                    .await?;
+            }
         }
         inserted == 1
     });

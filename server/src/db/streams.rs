@@ -5,6 +5,7 @@ use serde::Serialize;
 use utoipa::ToSchema;
 
 use super::{Db, now};
+use crate::domain::Calibration;
 use crate::on_pool;
 
 /// A stream of three-axis samples from one placement in a session.
@@ -34,6 +35,11 @@ pub struct Stream {
     pub t_start_s: Option<f64>,
     /// Time of the last stored sample (s).
     pub t_end_s: Option<f64>,
+    /// The calibration applied to the stored (raw) samples on every read and analysis: a
+    /// snapshot of the sensor's calibration taken when the first samples were stored, or
+    /// set explicitly. `GET …/samples?raw=true` returns the values without it.
+    #[schema(value_type = Option<Calibration>)]
+    pub calibration: Option<sqlx::types::Json<Calibration>>,
 }
 
 /// The writable fields of a stream.
@@ -47,6 +53,8 @@ pub struct StreamFields {
     pub sample_rate_hz: f64,
     /// See [`Stream::axis_orientation`].
     pub axis_orientation: String,
+    /// See [`Stream::calibration`].
+    pub calibration: Option<Calibration>,
 }
 
 /// The stream columns with the stored sample count and time span (one literal, so
@@ -57,7 +65,7 @@ macro_rules! select_streams {
          t.axis_orientation, t.created_at, \
          cast(coalesce((select sum(c.sample_count) from sample_chunks c where c.stream_id = t.id), 0) as bigint) as sample_count, \
          (select min(c.t_start_s) from sample_chunks c where c.stream_id = t.id) as t_start_s, \
-         (select max(c.t_end_s) from sample_chunks c where c.stream_id = t.id) as t_end_s \
+         (select max(c.t_end_s) from sample_chunks c where c.stream_id = t.id) as t_end_s, t.calibration \
          from streams t join sessions s on s.id = t.session_id join subjects j on j.id = s.subject_id "
     };
 }
@@ -65,8 +73,8 @@ macro_rules! select_streams {
 /// Creates a stream in a session.
 pub async fn create(db: &Db, session_id: i64, f: &StreamFields) -> Result<Stream, sqlx::Error> {
     let id = on_pool!(db, pool => sqlx::query_scalar::<_, i64>(
-        "insert into streams (session_id, placement, sensor_id, sample_rate_hz, axis_orientation, created_at) \
-         values ($1, $2, $3, $4, $5, $6) returning id",
+        "insert into streams (session_id, placement, sensor_id, sample_rate_hz, axis_orientation, created_at, calibration) \
+         values ($1, $2, $3, $4, $5, $6, $7) returning id",
     )
     .bind(session_id)
     .bind(&f.placement)
@@ -74,6 +82,7 @@ pub async fn create(db: &Db, session_id: i64, f: &StreamFields) -> Result<Stream
     .bind(f.sample_rate_hz)
     .bind(&f.axis_orientation)
     .bind(now())
+    .bind(f.calibration.as_ref().map(sqlx::types::Json))
     .fetch_one(pool)
     .await)?;
     get(db, id).await?.ok_or(sqlx::Error::RowNotFound)
@@ -102,13 +111,14 @@ pub async fn list_for_session(db: &Db, session_id: i64) -> Result<Vec<Stream>, s
 /// Replaces a stream's writable fields.
 pub async fn update(db: &Db, id: i64, f: &StreamFields) -> Result<Option<Stream>, sqlx::Error> {
     let n = on_pool!(db, pool => sqlx::query(
-        "update streams set placement = $2, sensor_id = $3, sample_rate_hz = $4, axis_orientation = $5 where id = $1",
+        "update streams set placement = $2, sensor_id = $3, sample_rate_hz = $4, axis_orientation = $5, calibration = $6 where id = $1",
     )
     .bind(id)
     .bind(&f.placement)
     .bind(f.sensor_id)
     .bind(f.sample_rate_hz)
     .bind(&f.axis_orientation)
+    .bind(f.calibration.as_ref().map(sqlx::types::Json))
     .execute(pool)
     .await.map(|r| r.rows_affected()))?;
     if n == 0 { Ok(None) } else { get(db, id).await }
@@ -118,4 +128,30 @@ pub async fn update(db: &Db, id: i64, f: &StreamFields) -> Result<Option<Stream>
 pub async fn delete(db: &Db, id: i64) -> Result<bool, sqlx::Error> {
     on_pool!(db, pool => sqlx::query("delete from streams where id = $1").bind(id).execute(pool).await.map(|r| r.rows_affected()))
         .map(|n| n > 0)
+}
+
+/// The calibration applied to a stream's samples ([`Stream::calibration`]).
+pub async fn calibration(db: &Db, id: i64) -> Result<Option<Calibration>, sqlx::Error> {
+    let c = on_pool!(db, pool => sqlx::query_scalar::<_, Option<sqlx::types::Json<Calibration>>>(
+        "select calibration from streams where id = $1",
+    )
+    .bind(id)
+    .fetch_optional(pool)
+    .await)?;
+    Ok(c.flatten().map(|j| j.0))
+}
+
+/// Takes the snapshot of the sensor's calibration for a stream that holds no samples
+/// and has none set yet, and returns the calibration in force for the stream.
+pub async fn freeze_calibration(db: &Db, id: i64) -> Result<Option<Calibration>, sqlx::Error> {
+    on_pool!(db, pool => sqlx::query(
+        "update streams set calibration = (select s.calibration from sensors s where s.id = streams.sensor_id) \
+         where id = $1 and calibration is null \
+         and not exists (select 1 from sample_chunks c where c.stream_id = $1)",
+    )
+    .bind(id)
+    .execute(pool)
+    .await
+    .map(|r| r.rows_affected()))?;
+    calibration(db, id).await
 }

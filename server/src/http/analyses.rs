@@ -47,7 +47,8 @@ where
 {
     // The chunks are read once: hashed to find a stored result, decoded on a miss.
     let chunks = db::samples::chunks(&state.db, stream.id, None, None).await?;
-    let input_hash = samples::input_hash(&chunks);
+    let calibration = stream.calibration.as_ref().map(|j| j.0.clone());
+    let input_hash = samples::input_hash(&chunks, calibration.as_ref());
     let key = AnalysisKey {
         stream_id: Some(stream.id),
         session_id: None,
@@ -65,10 +66,13 @@ where
             "the stream holds no samples yet",
         ));
     }
-    let block = samples::decode(&chunks).map_err(sample_error)?;
+    let mut block = samples::decode(&chunks).map_err(sample_error)?;
     let nominal = stream.sample_rate_hz;
     let result = state
         .run_cpu(move || {
+            if let Some(c) = &calibration {
+                crate::calibration::apply(&mut block, c);
+            }
             let rate = analyses::measured_rate_hz(&block, nominal);
             let record = analyses::triaxial(&block, rate)?;
             compute(record)

@@ -107,6 +107,15 @@ async fn session(
             return;
         }
     };
+    // The raw values are stored; viewers see them calibrated like every read.
+    let calibration = match crate::db::streams::freeze_calibration(&state.db, stream_id).await {
+        Ok(c) => c,
+        Err(e) => {
+            tracing::warn!(error = %e, "reading the stream's calibration");
+            let _ = send(&mut socket, json!({"type": "error", "code": "unavailable", "message": "the database is unavailable; retry shortly", "retry_after_s": 2})).await;
+            return;
+        }
+    };
     let hello = json!({"type": "hello", "stream_id": stream_id, "next_seq": next_seq, "sample_rate_hz": rate_hz, "max_batch_samples": MAX_BATCH_SAMPLES});
     if !send(&mut socket, hello).await {
         return;
@@ -138,6 +147,7 @@ async fn session(
                 batch.seq,
                 &batch.block,
                 batch.quantum_m_s2,
+                state.live.origin(),
             )
             .await
             {
@@ -145,7 +155,7 @@ async fn session(
                     next_seq = batch.seq + 1;
                     if stored {
                         Metrics::add(&state.metrics.samples_ingested, batch.block.len() as u64);
-                        state.live.publish(stream_id, batch.seq, &batch.block);
+                        publish(&state, stream_id, &batch, calibration.as_ref());
                     }
                     json!({"type": "ack", "seq": batch.seq, "accepted": if stored { batch.block.len() } else { 0 },
                            "duplicate": !stored, "rejected": batch.rejected, "next_seq": next_seq})
@@ -162,6 +172,24 @@ async fn session(
         if !send(&mut socket, reply).await {
             break;
         }
+    }
+}
+
+/// Shows a committed batch to this process's viewers (other replicas read it back
+/// from the database on its notice).
+fn publish(
+    state: &AppState,
+    stream_id: i64,
+    batch: &Batch,
+    calibration: Option<&crate::domain::Calibration>,
+) {
+    match calibration {
+        Some(c) if state.live.has_viewers(stream_id) => {
+            let mut block = batch.block.clone();
+            crate::calibration::apply(&mut block, c);
+            state.live.publish(stream_id, batch.seq, &block);
+        }
+        _ => state.live.publish(stream_id, batch.seq, &batch.block),
     }
 }
 

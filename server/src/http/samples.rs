@@ -148,7 +148,11 @@ impl UploadSummary {
 
 /// Reads the body (raw, or the multipart field `file`) into the parser as it arrives,
 /// refusing more than `limit` bytes.
-async fn feed_body(request: Request, parser: &mut Parser, limit: usize) -> ApiResult<()> {
+pub(super) async fn feed_body(
+    request: Request,
+    parser: &mut Parser,
+    limit: usize,
+) -> ApiResult<()> {
     let too_large = || {
         ApiError::new(
             StatusCode::PAYLOAD_TOO_LARGE,
@@ -256,6 +260,8 @@ async fn upload_samples(
     }
     let summary = UploadSummary::new(&capture, true);
     let block = SampleBlock::from(capture.samples);
+    // The raw values are stored; the sensor's calibration is recorded with the stream.
+    crate::db::streams::freeze_calibration(&state.db, id).await?;
     let stored = samples::append(&state.db, id, &block, capture.quantum_m_s2)
         .await
         .map_err(sample_error)?;
@@ -304,6 +310,10 @@ pub struct SamplesQuery {
     pub format: Option<SampleFormat>,
     /// Decimate to at most this many points (min and max per bucket, so peaks survive).
     pub max_points: Option<usize>,
+    /// `true`: the values as received, without the stream's calibration (default false:
+    /// calibrated, `(raw − offset) / gain` per axis, as analyses use them).
+    #[serde(default)]
+    pub raw: bool,
 }
 
 /// Samples as JSON arrays, in m/s².
@@ -319,7 +329,8 @@ pub struct SamplesJson {
     pub z_m_s2: Vec<f64>,
 }
 
-/// A stream's samples, whole or a time window, optionally decimated for plotting.
+/// A stream's samples, whole or a time window, optionally decimated for plotting;
+/// calibrated with the stream's calibration unless `raw=true`.
 #[utoipa::path(get, path = "/api/v1/streams/{id}/samples", tag = "streams",
     params(("id" = i64, Path, description = "Stream id"), SamplesQuery),
     responses(
@@ -351,9 +362,12 @@ async fn download_samples(
             "must be at least 6 (a minimum and a maximum per axis)",
         ));
     }
-    let block = samples::read(&state.db, id, q.from_s, q.to_s)
-        .await
-        .map_err(sample_error)?;
+    let block = if q.raw {
+        samples::read_raw(&state.db, id, q.from_s, q.to_s).await
+    } else {
+        samples::read(&state.db, id, q.from_s, q.to_s).await
+    }
+    .map_err(sample_error)?;
     let format = q.format.unwrap_or_default();
     let max_points = q.max_points;
     let response = state

@@ -1,10 +1,10 @@
 //! Sensors and their calibration (lab equipment, readable by every signed-in user).
 
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::{DefaultBodyLimit, Path, Request, State};
 use axum::http::StatusCode;
-use serde::Deserialize;
-use utoipa::ToSchema;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
@@ -12,8 +12,10 @@ use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
 use super::{Paged, text_field};
 use crate::auth::{Principal, access};
+use crate::calibration::TumbleFit;
 use crate::db::{self, Page, sensors::Sensor};
 use crate::domain::Calibration;
+use crate::ingest::parse::{FormatChoice, ParseOptions, Parser, PrintedUnit, SensorScale};
 use crate::state::AppState;
 
 /// Routes of this module.
@@ -21,6 +23,11 @@ pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(list_sensors, create_sensor))
         .routes(routes!(get_sensor, update_sensor, delete_sensor))
+        .merge(
+            OpenApiRouter::new()
+                .routes(routes!(calibrate_sensor))
+                .layer(DefaultBodyLimit::disable()),
+        )
 }
 
 /// A sensor's fields; on create `model`, `serial` and `range_g` are required.
@@ -41,7 +48,7 @@ pub struct SensorInput {
     pub calibration: Option<Option<Calibration>>,
 }
 
-fn double_option<'de, D: serde::Deserializer<'de>>(
+pub(super) fn double_option<'de, D: serde::Deserializer<'de>>(
     d: D,
 ) -> Result<Option<Option<Calibration>>, D::Error> {
     Option::<Calibration>::deserialize(d).map(Some)
@@ -207,4 +214,148 @@ async fn delete_sensor(
     )
     .await?;
     Ok(StatusCode::NO_CONTENT)
+}
+
+/// How to read a tumble capture.
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationQuery {
+    /// `auto` (default) or a format name, as for uploads.
+    #[param(value_type = Option<String>)]
+    pub format: Option<FormatChoice>,
+    /// Unit the values are printed in when the capture does not say: `m_s2`, `g` or `counts`.
+    #[param(value_type = Option<String>)]
+    pub units: Option<PrintedUnit>,
+    /// Scale of raw counts: `full_resolution` (3.9 mg/LSB) or `ten_bit_2g` … `ten_bit_16g`.
+    #[param(value_type = Option<String>)]
+    pub scale: Option<SensorScale>,
+    /// Sample rate (Hz) of a capture without a time column.
+    pub sample_rate_hz: Option<f64>,
+    /// Fit and report only; store nothing (the preview).
+    #[serde(default)]
+    pub dry_run: bool,
+}
+
+/// A six-position calibration fitted from a capture.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct CalibrationReport {
+    /// The calibration (what is stored on the sensor unless `dry_run`).
+    pub calibration: Calibration,
+    /// The fit: offsets, gains, the positions found and their residuals.
+    #[serde(flatten)]
+    pub fit: TumbleFit,
+    /// The format parsed.
+    pub format: Option<String>,
+    /// Lines of the capture that were not samples.
+    pub rejected_count: u64,
+    /// Whether the calibration was stored on the sensor.
+    pub stored: bool,
+}
+
+/// Fits the sensor's calibration from a six-position (tumble) capture (raw body or
+/// multipart field `file`): each axis held still pointing up and down for ≥ 2 s. Per
+/// axis `offset = (A₊ + A₋)/2`, `gain = (A₊ − A₋)/(2 g)`; readings are then corrected as
+/// `(raw − offset) / gain` (AN-1057 eq. 17–18). Stores it on the sensor unless `dry_run`;
+/// streams recorded afterwards take it as their calibration. A capture with a position
+/// missing, too short or not still answers 422 naming what is missing, storing nothing.
+#[utoipa::path(post, path = "/api/v1/sensors/{id}/calibration", tag = "sensors",
+    params(("id" = i64, Path, description = "Sensor id"), CalibrationQuery),
+    request_body(content = String, description = "The tumble capture (text/plain, CSV or multipart field `file`)", content_type = "text/plain"),
+    responses((status = 200, body = CalibrationReport), (status = 403, body = Problem), (status = 404, body = Problem),
+        (status = 413, body = Problem), (status = 422, body = Problem)))]
+async fn calibrate_sensor(
+    State(state): State<AppState>,
+    principal: Principal,
+    Path(id): Path<i64>,
+    AppQuery(q): AppQuery<CalibrationQuery>,
+    request: Request,
+) -> ApiResult<Json<CalibrationReport>> {
+    access::require_researcher(&principal)?;
+    let sensor = db::sensors::get(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("sensor"))?;
+    let nominal_rate = match q.sample_rate_hz {
+        Some(fs) => Some(analysis::units::SampleRate::new(fs).map_err(|_| {
+            ApiError::validation("sample_rate_hz", "must be a positive number of Hz")
+        })?),
+        None => None,
+    };
+    let mut parser = Parser::new(ParseOptions {
+        format: q.format.unwrap_or_default(),
+        units: q.units,
+        scale: q.scale,
+        nominal_rate,
+        ..Default::default()
+    });
+    super::samples::feed_body(request, &mut parser, state.config.max_upload_bytes).await?;
+    let (capture, fitted) = state
+        .run_cpu(move || {
+            let capture = parser.finish();
+            let fitted = match capture.sample_rate_hz {
+                _ if capture.accepted == 0 => Err(ApiError::validation(
+                    "file",
+                    "no samples were recognised in the capture",
+                )),
+                None => Err(ApiError::validation(
+                    "sample_rate_hz",
+                    "the capture has no time column; give its sample rate",
+                )),
+                Some(fs) => analysis::units::SampleRate::new(fs)
+                    .and_then(|rate| {
+                        analysis::signal::Triaxial::new(
+                            capture.samples.x_m_s2.clone(),
+                            capture.samples.y_m_s2.clone(),
+                            capture.samples.z_m_s2.clone(),
+                            rate,
+                        )
+                    })
+                    .map_err(ApiError::from)
+                    .and_then(|record| {
+                        crate::calibration::fit_tumble(&record)
+                            .map_err(|e| ApiError::validation(e.field, e.detail))
+                    }),
+            };
+            (capture, fitted)
+        })
+        .await?;
+    let fit = fitted?;
+    let calibration = Calibration {
+        offset_m_s2: fit.offset_m_s2,
+        gain: fit.gain,
+        date: chrono::Utc::now().date_naive(),
+        method: "six_position".into(),
+    };
+    calibration
+        .validate()
+        .map_err(|(f, m)| ApiError::validation(f, m))?;
+    if !q.dry_run {
+        let updated = Sensor {
+            calibration: Some(calibration.clone()),
+            ..sensor
+        };
+        db::sensors::update(&state.db, &updated)
+            .await?
+            .ok_or_else(|| ApiError::not_found("sensor"))?;
+        db::audit::record(
+            &state.db,
+            principal.user_id,
+            "sensor.calibrate",
+            &format!("sensor:{id}"),
+            &format!(
+                "six_position offset_m_s2={:?} gain={:?}",
+                calibration.offset_m_s2, calibration.gain
+            ),
+        )
+        .await?;
+    }
+    Ok(Json(CalibrationReport {
+        calibration,
+        fit,
+        format: capture
+            .format
+            .and_then(|f| serde_json::to_value(f).ok())
+            .and_then(|v| v.as_str().map(str::to_string)),
+        rejected_count: capture.rejected_count,
+        stored: !q.dry_run,
+    }))
 }

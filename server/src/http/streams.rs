@@ -17,6 +17,7 @@ use crate::db::{
     self,
     streams::{Stream, StreamFields},
 };
+use crate::domain::Calibration;
 use crate::state::AppState;
 
 /// Routes of this module.
@@ -36,6 +37,11 @@ pub struct StreamInput {
     pub sample_rate_hz: Option<f64>,
     /// How the sensor axes map onto the body.
     pub axis_orientation: Option<String>,
+    /// The calibration applied to the stored raw samples on read (`null` clears it);
+    /// without it, the sensor's is taken when the first samples are stored.
+    #[serde(default, deserialize_with = "super::sensors::double_option")]
+    #[schema(value_type = Option<Calibration>)]
+    pub calibration: Option<Option<Calibration>>,
 }
 
 impl StreamInput {
@@ -51,12 +57,14 @@ impl StreamInput {
                 sensor_id: s.sensor_id,
                 sample_rate_hz: s.sample_rate_hz,
                 axis_orientation: s.axis_orientation.clone(),
+                calibration: s.calibration.as_ref().map(|j| j.0.clone()),
             },
             None => StreamFields {
                 placement: String::new(),
                 sensor_id: None,
                 sample_rate_hz: 0.0,
                 axis_orientation: String::new(),
+                calibration: None,
             },
         };
         if let Some(p) = self.placement {
@@ -90,6 +98,12 @@ impl StreamInput {
         if let Some(a) = self.axis_orientation {
             f.axis_orientation = text_field("axis_orientation", &a, 0, 200)?;
         }
+        if let Some(calibration) = self.calibration {
+            if let Some(c) = &calibration {
+                c.validate().map_err(|(f, m)| ApiError::validation(f, m))?;
+            }
+            f.calibration = calibration;
+        }
         Ok(f)
     }
 }
@@ -121,7 +135,8 @@ async fn get_stream(
     ))
 }
 
-/// Changes a stream's placement, sensor, nominal rate or orientation.
+/// Changes a stream's placement, sensor, nominal rate, orientation or the calibration applied
+/// to its stored samples (re-calibrating stored data: analyses are recomputed).
 #[utoipa::path(patch, path = "/api/v1/streams/{id}", tag = "streams", params(("id" = i64, Path, description = "Stream id")),
     request_body = StreamInput,
     responses((status = 200, body = Stream), (status = 403, body = Problem), (status = 404, body = Problem), (status = 409, body = Problem), (status = 422, body = Problem)))]
