@@ -109,6 +109,35 @@ impl TestApp {
         })
     }
 
+    /// A second server on this app's PostgreSQL database, with its own pool and live
+    /// hub: another replica behind the same load balancer. Drop it before `self`.
+    pub async fn spawn_replica(&self) -> Self {
+        let (admin_url, name) = self
+            .pg_database
+            .as_ref()
+            .expect("replicas share a PostgreSQL database");
+        let db = Db::connect(&with_database(admin_url, name))
+            .await
+            .expect("connect the replica");
+        let data_dir = std::env::temp_dir().join(unique("vibrolab_replica"));
+        let config = Config::for_tests(data_dir.clone(), None);
+        let app = Application::build_with_db(config, db.clone())
+            .await
+            .expect("build the replica");
+        let base = format!("http://{}", app.local_addr());
+        let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+        tokio::spawn(app.run_until(async move {
+            let _ = rx.await;
+        }));
+        Self {
+            base,
+            db,
+            data_dir,
+            pg_database: None,
+            shutdown: Some(tx),
+        }
+    }
+
     pub fn url(&self, path: &str) -> String {
         format!("{}{}", self.base, path)
     }

@@ -4,9 +4,11 @@
 
 mod access;
 mod analyses;
+mod calibration;
 mod crud;
 mod helpers;
 mod ingest;
 mod openapi;
+mod replicas;
 mod samples;
 mod validation;
