@@ -33,6 +33,8 @@ pub enum Command {
     },
     /// A virtual Arduino: print a simulated ADXL345 recording as a sketch does.
     Simulate(SimulateArgs),
+    /// Stream serial ports (Arduino + ADXL345) into a session, spooled on disk.
+    Gateway(GatewayArgs),
     /// Manage users directly in the database.
     User {
         /// What to do.
@@ -171,4 +173,28 @@ pub struct SimulateArgs {
     /// Write as fast as possible (the default with --stdout).
     #[arg(long)]
     pub no_realtime: bool,
+}
+
+/// Options of `vibrolab gateway`.
+#[derive(Debug, clap::Args)]
+pub struct GatewayArgs {
+    /// The server, `http://host:port`.
+    #[arg(long, env = "VIBROLAB_SERVER")]
+    pub server: String,
+    /// An API token (researcher member of the session's study, or admin).
+    #[arg(long, env = "VIBROLAB_TOKEN", hide_env_values = true)]
+    pub token: String,
+    /// The session the streams belong to.
+    #[arg(long)]
+    pub session: i64,
+    /// A serial port and the placement it measures, `PATH=PLACEMENT[@BAUD]`
+    /// (baud 115200 by default); repeat for several sensors.
+    #[arg(long, required = true)]
+    pub port: Vec<crate::gateway::PortSpec>,
+    /// Directory of the on-disk spool (batches wait here until acknowledged).
+    #[arg(long, env = "VIBROLAB_SPOOL", default_value = "vibrolab-spool")]
+    pub spool: PathBuf,
+    /// Nominal sample rate (Hz) of a stream the gateway creates.
+    #[arg(long, default_value_t = 400.0)]
+    pub rate: f64,
 }

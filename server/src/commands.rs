@@ -25,6 +25,7 @@ pub async fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Analyze(args) => analyze(&args),
         Command::Modal { file, json } => modal(&file, json),
         Command::Simulate(args) => crate::simulate::run(&args),
+        Command::Gateway(args) => crate::gateway::run(args).await,
         Command::User { action, db } => user(action, &db).await,
         Command::Token { action, db } => token(action, &db).await,
     }

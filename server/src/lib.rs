@@ -11,6 +11,7 @@ pub mod db;
 pub mod demo;
 pub mod demo_sessions;
 pub mod domain;
+pub mod gateway;
 pub mod http;
 pub mod ingest;
 pub mod live;

@@ -470,6 +470,42 @@ struct Held {
     text: String,
 }
 
+/// Samples taken from a running [`Parser`] ([`Parser::take_samples`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TakenSamples {
+    /// x acceleration, m/s².
+    pub x_m_s2: Vec<f64>,
+    /// y acceleration, m/s².
+    pub y_m_s2: Vec<f64>,
+    /// z acceleration, m/s².
+    pub z_m_s2: Vec<f64>,
+    /// 1-based line of each sample (counted since the parser was created).
+    pub line: Vec<u64>,
+    /// The device clock of each sample (s, unwrapped, restarting at a board
+    /// reset), when the format prints one.
+    pub device_s: Option<Vec<f64>>,
+    /// Arrival time of each sample's line, when fed with [`Parser::feed_at`].
+    pub arrival_s: Vec<Option<f64>>,
+    /// Index (in these samples) where a new [`Segment`] starts, and why.
+    pub segment_starts: Vec<(usize, SegmentCause)>,
+    /// Every value is an integer multiple of this (m/s²).
+    pub quantum_m_s2: f64,
+    /// Lines rejected since the last take (at most [`MAX_LISTED_LINES`] in all).
+    pub rejected: Vec<Rejected>,
+}
+
+impl TakenSamples {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.line.len()
+    }
+
+    /// True when there are none.
+    pub fn is_empty(&self) -> bool {
+        self.line.is_empty()
+    }
+}
+
 /// An incremental parser: feed bytes as they arrive, then [`Parser::finish`].
 #[derive(Debug)]
 pub struct Parser {
@@ -483,6 +519,8 @@ pub struct Parser {
     clock: Option<ClockTracker>,
     reset_pending: bool,
     samples: Samples,
+    /// Samples handed out by [`Parser::take_samples`].
+    taken: usize,
     device_s: Vec<f64>,
     arrival_s: Vec<Option<f64>>,
     segments: Vec<Segment>,
@@ -526,6 +564,7 @@ impl Parser {
             clock: None,
             reset_pending: false,
             samples: Samples::default(),
+            taken: 0,
             device_s: Vec::new(),
             arrival_s: Vec::new(),
             segments: Vec::new(),
@@ -567,6 +606,64 @@ impl Parser {
     /// The format, once detected.
     pub fn format(&self) -> Option<Format> {
         self.grammar.as_ref().map(Grammar::format)
+    }
+
+    /// Rejected lines so far (taken or not).
+    pub fn rejected_count(&self) -> u64 {
+        self.rejected_count
+    }
+
+    /// Every value accepted so far is an integer multiple of this (m/s²); it
+    /// only gets finer as more decimals are printed. 1 before detection.
+    pub fn quantum_m_s2(&self) -> f64 {
+        match &self.grammar {
+            Some(grammar) => {
+                let factor = self.unit_factor(grammar);
+                match self.units(grammar) {
+                    PrintedUnit::Counts => factor,
+                    _ => factor / 10f64.powi(i32::from(self.max_decimals)),
+                }
+            }
+            None => 1.0,
+        }
+    }
+
+    /// As [`Parser::take_samples`] at the end of a stream: the format is decided
+    /// on the lines seen so far and a held first line is released.
+    pub fn take_samples_final(&mut self) -> TakenSamples {
+        if self.grammar.is_none() && !self.pending.is_empty() {
+            self.decide(true);
+        }
+        if let Some(held) = self.held.take() {
+            self.accept(held.number, held.sample, held.arrival_s, &held.text);
+        }
+        self.take_samples()
+    }
+
+    /// Removes and returns the samples (and rejected lines) accepted since the
+    /// last take, for a stream that never ends (the serial gateway). Times are
+    /// not resolved: the caller gets the device clock and arrival times and
+    /// builds its own time base. A later [`Parser::finish`] covers only the
+    /// samples not taken.
+    pub fn take_samples(&mut self) -> TakenSamples {
+        let n = self.samples.line.len();
+        self.taken += n;
+        let samples = std::mem::take(&mut self.samples);
+        let device_s = std::mem::take(&mut self.device_s);
+        TakenSamples {
+            quantum_m_s2: self.quantum_m_s2(),
+            x_m_s2: samples.x_m_s2,
+            y_m_s2: samples.y_m_s2,
+            z_m_s2: samples.z_m_s2,
+            line: samples.line,
+            device_s: (self.clock.is_some() && device_s.len() == n).then_some(device_s),
+            arrival_s: std::mem::take(&mut self.arrival_s),
+            segment_starts: std::mem::take(&mut self.segments)
+                .into_iter()
+                .map(|s| (s.start_index, s.cause))
+                .collect(),
+            rejected: std::mem::take(&mut self.rejected),
+        }
     }
 
     fn feed_chunk(&mut self, bytes: &[u8], arrival_s: Option<f64>) {
@@ -678,7 +775,7 @@ impl Parser {
                 if let Some(held) = self.held.take() {
                     self.accept(held.number, held.sample, held.arrival_s, &held.text);
                 }
-                if !self.samples.line.is_empty() {
+                if self.taken > 0 || !self.samples.line.is_empty() {
                     self.reset_pending = true;
                 }
                 if let Some(clock) = self.clock.as_mut() {
@@ -763,7 +860,7 @@ impl Parser {
         {
             return self.reject(number, RejectReason::ValueOutOfRange, text.as_bytes());
         }
-        let mut cause = if self.samples.line.is_empty() {
+        let mut cause = if self.taken == 0 && self.samples.line.is_empty() {
             Some(SegmentCause::CaptureStart)
         } else if self.reset_pending {
             Some(SegmentCause::BoardReset)
@@ -874,17 +971,10 @@ impl Parser {
                 .copied()
                 .unwrap_or(0.0);
         }
-        let (units, quantum_m_s2) = match &self.grammar {
-            Some(grammar) => {
-                let units = self.units(grammar);
-                let factor = self.unit_factor(grammar);
-                let quantum = match units {
-                    PrintedUnit::Counts => factor,
-                    _ => factor / 10f64.powi(i32::from(self.max_decimals)),
-                };
-                (units, quantum)
-            }
-            None => (PrintedUnit::MetresPerSecondSquared, 1.0),
+        let quantum_m_s2 = self.quantum_m_s2();
+        let units = match &self.grammar {
+            Some(grammar) => self.units(grammar),
+            None => PrintedUnit::MetresPerSecondSquared,
         };
         match &self.grammar {
             None => warnings.push(Warning::new(WarningCode::FormatNotDetected, "no known sketch output format was recognised")),

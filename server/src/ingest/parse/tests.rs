@@ -378,3 +378,82 @@ fn deserialized_options_are_revalidated() {
     assert_eq!(options.nominal_rate.map(SampleRate::hz), Some(100.0));
     assert_eq!(options.scale, Some(SensorScale::TenBit2g));
 }
+
+/// Taking samples while feeding gives, concatenated, what one `finish` gives,
+/// with segment starts and rejected lines where the whole-capture parse has them.
+#[test]
+fn take_samples_while_feeding_matches_one_parse() {
+    let mut capture = String::from(ADAFRUIT_BANNER);
+    for i in 0..40 {
+        capture.push_str(&adafruit_line(f64::from(i) * 0.25 - 3.0));
+    }
+    capture.push_str(ADAFRUIT_BANNER);
+    for i in 0..30 {
+        capture.push_str(&adafruit_line(f64::from(i) * 0.5));
+    }
+    let whole = parse(capture.as_bytes());
+    assert_eq!(whole.accepted, 70);
+
+    let mut parser = Parser::new(ParseOptions::default());
+    let mut taken = Vec::new();
+    // Chunks of 37 bytes split lines; take after every third chunk.
+    for (k, chunk) in capture.as_bytes().chunks(37).enumerate() {
+        parser.feed(chunk);
+        if k % 3 == 2 {
+            taken.push(parser.take_samples());
+        }
+    }
+    let rest = parser.finish();
+    assert!(rest.accepted < 70, "some samples were taken before finish");
+    let mut x: Vec<f64> = taken.iter().flat_map(|t| t.x_m_s2.clone()).collect();
+    x.extend(&rest.samples.x_m_s2);
+    assert_eq!(x, whole.samples.x_m_s2);
+    let mut lines: Vec<u64> = taken.iter().flat_map(|t| t.line.clone()).collect();
+    lines.extend(&rest.samples.line);
+    assert_eq!(lines, whole.samples.line);
+    // Segment starts, re-based to the whole capture: the capture start and the reset.
+    let mut offset = 0;
+    let mut starts = Vec::new();
+    for t in &taken {
+        starts.extend(t.segment_starts.iter().map(|(i, c)| (offset + i, *c)));
+        offset += t.len();
+    }
+    starts.extend(
+        rest.segments
+            .iter()
+            .map(|s| (offset + s.start_index, s.cause)),
+    );
+    assert_eq!(
+        starts,
+        whole
+            .segments
+            .iter()
+            .map(|s| (s.start_index, s.cause))
+            .collect::<Vec<_>>()
+    );
+    let rejected: u64 =
+        taken.iter().map(|t| t.rejected.len() as u64).sum::<u64>() + rest.rejected.len() as u64;
+    assert_eq!(rejected, whole.rejected_count);
+    assert!(taken.iter().all(|t| t.device_s.is_none()));
+    // Two printed decimals: one quantum is 0.01 m/s².
+    assert!(
+        taken
+            .iter()
+            .filter(|t| !t.is_empty())
+            .all(|t| (t.quantum_m_s2 - 0.01).abs() < 1e-12)
+    );
+}
+
+#[test]
+fn take_samples_carries_the_device_clock() {
+    let mut parser = Parser::new(ParseOptions::default());
+    parser.feed(b"t_ms,x,y,z\r\n");
+    for t in 0..20 {
+        parser.feed(format!("{},1,2,256\r\n", 1000 + t * 5).as_bytes());
+    }
+    let taken = parser.take_samples();
+    assert_eq!(taken.len(), 20);
+    let device = taken.device_s.expect("a CSV t_ms column is a device clock");
+    assert!((device[19] - device[0] - 0.095).abs() < 1e-9, "{device:?}");
+    assert!(parser.take_samples().is_empty());
+}
