@@ -1,0 +1,438 @@
+// Browser test of the Vibrolab web UI in Debian's headless Chromium (playwright-core,
+// no browser download). Run by server/tests/browser.rs against a freshly spawned
+// `vibrolab serve`; standalone:
+//
+//   VIBROLAB_URL=http://127.0.0.1:8080 VIBROLAB_ADMIN_PASSWORD=… VIBROLAB_BIN=target/debug/vibrolab \
+//     VIBROLAB_FIXTURES=../shared/fixtures/serial node tests/browser/ui.test.mjs
+//
+// Journeys: sign in; create a study, a subject (anthropometry, consent) and a session;
+// upload two captures by drag and drop (preview with rejected lines, then commit); see
+// the exposure card and charts; open the live view while `vibrolab simulate` streams
+// through the WebSocket ingest; models, daily exposure, sensors, tokens; download the
+// PDF report (behind VIBROLAB_BROWSER_REPORTS=1 until the reports branch is merged).
+// Any console error or page error fails the run. Screenshots of each page go to
+// $VIBROLAB_ARTIFACTS (default target/browser-artifacts).
+
+import { spawn } from 'node:child_process';
+import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { createInterface } from 'node:readline';
+import { chromium } from 'playwright-core';
+import WebSocket from 'ws';
+
+const BASE = process.env.VIBROLAB_URL ?? 'http://127.0.0.1:8080';
+const PASSWORD = process.env.VIBROLAB_ADMIN_PASSWORD;
+const BIN = process.env.VIBROLAB_BIN;
+const FIXTURES = process.env.VIBROLAB_FIXTURES;
+const ARTIFACTS = process.env.VIBROLAB_ARTIFACTS ?? 'target/browser-artifacts';
+const CHROMIUM = process.env.VIBROLAB_CHROMIUM ?? '/usr/bin/chromium';
+// The PDF report route comes from the reports branch; the coordinator sets this at merge.
+const REPORTS = process.env.VIBROLAB_BROWSER_REPORTS === '1';
+
+if (!PASSWORD || !BIN || !FIXTURES) {
+  console.error('ui.test.mjs needs VIBROLAB_ADMIN_PASSWORD, VIBROLAB_BIN and VIBROLAB_FIXTURES');
+  process.exit(2);
+}
+mkdirSync(ARTIFACTS, { recursive: true });
+
+let passed = 0;
+let failed = 0;
+const problems = []; // console and page errors
+const allowed = []; // [status, url-part]: HTTP errors a step provokes on purpose
+
+async function step(name, fn) {
+  const t0 = Date.now();
+  try {
+    await fn();
+    passed += 1;
+    console.log(`ok   ${name} (${Date.now() - t0} ms)`);
+  } catch (e) {
+    failed += 1;
+    console.log(`FAIL ${name}: ${e.stack ?? e}`);
+  }
+}
+
+function assert(cond, msg) {
+  if (!cond) throw new Error(`assertion failed: ${msg}`);
+}
+
+const browser = await chromium.launch({ executablePath: CHROMIUM, headless: true, args: ['--no-sandbox'] });
+const context = await browser.newContext({ viewport: { width: 1366, height: 900 }, acceptDownloads: true });
+const page = await context.newPage();
+page.setDefaultTimeout(20000);
+page.on('pageerror', (e) => problems.push(`page error: ${e.message}`));
+page.on('console', (m) => {
+  if (m.type() !== 'error') return;
+  const text = m.text();
+  const url = m.location()?.url ?? '';
+  // The browser itself logs every HTTP error answer; those a step provokes on purpose are expected.
+  const http = /status of (\d{3})/.exec(text);
+  if (http && allowed.some(([s, part]) => String(s) === http[1] && url.includes(part))) return;
+  problems.push(`console error: ${text} at ${url}`);
+});
+
+let shot = 0;
+async function screenshot(name) {
+  shot += 1;
+  await page.waitForTimeout(150);
+  const file = join(ARTIFACTS, `${String(shot).padStart(2, '0')}-${name}.png`);
+  await page.screenshot({ path: file, fullPage: true });
+  console.log(`     screenshot ${file}`);
+}
+
+/** Opens a route and waits until its page has rendered (app.js marks body[data-route]). */
+async function go(hash) {
+  await page.goto(`${BASE}/${hash}`);
+  await page.waitForFunction((h) => document.body.dataset.route === h, hash);
+}
+
+/** The API from the test's side, with the browser's session cookie. */
+async function api(method, path, body) {
+  const r = await page.request.fetch(`${BASE}/api/v1${path}`, {
+    method,
+    headers: { 'x-requested-with': 'vibrolab', 'content-type': 'application/json' },
+    data: body === undefined ? undefined : JSON.stringify(body),
+  });
+  const json = await r.json().catch(() => null);
+  if (!r.ok()) throw new Error(`${method} ${path}: ${r.status()} ${JSON.stringify(json)}`);
+  return json;
+}
+
+const stamp = Date.now().toString(36);
+let sessionId = null;
+let liveSessionId = null;
+
+await step('sign-in page shows, wrong password answers the API message, right one signs in', async () => {
+  allowed.push([401, '/api/v1/me'], [401, '/api/v1/auth/login']);
+  await page.goto(BASE);
+  await page.getByLabel('Username').waitFor();
+  await screenshot('sign-in');
+  await page.getByLabel('Username').fill('admin');
+  await page.getByLabel('Password').fill('not the password');
+  await page.getByRole('button', { name: 'Sign in' }).click();
+  const err = page.locator('#login-error');
+  await err.waitFor({ state: 'visible' });
+  const text = await err.textContent();
+  assert(/password|credentials|sign/i.test(text), `login error names the problem: ${text}`);
+  await page.getByLabel('Password').fill(PASSWORD);
+  await page.getByRole('button', { name: 'Sign in' }).click();
+  await page.locator('nav#nav').waitFor({ state: 'visible' });
+  assert((await page.locator('#whoami').textContent()).includes('admin'), 'signed in as admin');
+  allowed.length = 0;
+});
+
+let studyId;
+await step('create a study and see its members', async () => {
+  await go('#/studies');
+  await page.getByLabel('Name').fill(`Drill study ${stamp}`);
+  await page.getByLabel('Description').fill('Elbow and handle, drilling into wood');
+  await page.getByRole('button', { name: 'Create study' }).click();
+  await page.waitForURL(/#\/studies\/\d+$/);
+  studyId = Number(page.url().match(/(\d+)$/)[1]);
+  await page.getByRole('heading', { name: /Study: Drill study/ }).waitFor();
+  await go('#/studies');
+  assert(await page.getByRole('link', { name: `Drill study ${stamp}` }).isVisible(), 'study listed');
+  await screenshot('studies');
+  await go(`#/studies/${studyId}`);
+  await screenshot('study-members');
+});
+
+let subjectId;
+await step('create a subject: anthropometry with units, consent; a duplicate code shows the API error', async () => {
+  await go(`#/subjects/new?study=${studyId}`);
+  await page.getByLabel('Code').fill('S1');
+  await page.getByLabel('Sex').selectOption('male');
+  await page.getByLabel('Age').fill('34');
+  await page.getByLabel('Body mass').fill('104');
+  await page.locator('input[name=height_m]').fill('1.86');
+  await page.getByLabel('Forearm length, elbow to hand').fill('0.27');
+  await page.getByLabel('Forearm mass').fill('2.1');
+  await page.getByLabel('Date given').fill('2024-03-01');
+  await page.getByLabel('Scope').fill('vibration measurement, pseudonymised publication');
+  // Out of range: caught before anything is sent, naming the field.
+  await page.getByLabel('Body mass').fill('1000');
+  await page.getByRole('button', { name: 'Create subject' }).click();
+  const msg = page.locator('#subject-msg');
+  await msg.waitFor({ state: 'visible' });
+  assert(/Body mass/.test(await msg.textContent()), 'client validation names body mass');
+  assert((await page.getByLabel('Body mass').getAttribute('aria-invalid')) === 'true', 'body mass marked invalid');
+  await page.getByLabel('Body mass').fill('104');
+  await screenshot('subject-form');
+  await page.getByRole('button', { name: 'Create subject' }).click();
+  await page.waitForURL(/#\/subjects\/\d+$/);
+  subjectId = Number(page.url().match(/(\d+)$/)[1]);
+  const s = await api('GET', `/subjects/${subjectId}`);
+  assert(s.code === 'S1' && s.body_mass_kg === 104 && s.anthropometry.forearm_length_m === 0.27, `stored subject ${JSON.stringify(s)}`);
+  assert(s.consent.date === '2024-03-01', 'consent stored');
+  // The same code again: the server refuses, the page shows its problem+json detail.
+  allowed.push([409, '/api/v1/subjects'], [422, '/api/v1/subjects']);
+  await go(`#/subjects/new?study=${studyId}`);
+  await page.getByLabel('Code').fill('S1');
+  await page.getByRole('button', { name: 'Create subject' }).click();
+  await msg.waitFor({ state: 'visible' });
+  const text = await msg.textContent();
+  assert(/code/i.test(text), `duplicate code error names the code: ${text}`);
+  await screenshot('subject-duplicate-error');
+  allowed.length = 0;
+  await go(`#/subjects?study=${studyId}`);
+  assert(await page.getByRole('link', { name: 'S1' }).isVisible(), 'subject listed');
+  await screenshot('subjects');
+});
+
+await step('create a session from the form', async () => {
+  await go('#/sessions/new');
+  await page.getByLabel('Subject').selectOption(String(subjectId));
+  await page.getByLabel('Activity').fill('drill');
+  await page.getByLabel('Condition').fill('wood');
+  await page.getByLabel('Posture').fill('elbow_90');
+  await page.getByLabel('Location').fill('lab');
+  await screenshot('session-new');
+  await page.getByRole('button', { name: 'Create session' }).click();
+  await page.waitForURL(/#\/sessions\/\d+\/upload$/);
+  sessionId = Number(page.url().match(/sessions\/(\d+)/)[1]);
+});
+
+await step('upload two captures by drag and drop: preview with rejected lines, then commit', async () => {
+  const files = [
+    ['adafruit_sensortest_400hz_500000.txt', 'elbow'],
+    ['fault_partial_first_line.csv', 'drill'],
+  ].map(([name, placement]) => ({ name, placement, data: readFileSync(join(FIXTURES, name)) }));
+  // A real drop event carrying both files (DataTransfer built in the page).
+  const handle = await page.evaluateHandle((fs) => {
+    const dt = new DataTransfer();
+    for (const f of fs) dt.items.add(new File([new Uint8Array(f.bytes)], f.name, { type: 'text/plain' }));
+    return dt;
+  }, files.map((f) => ({ name: f.name, bytes: [...f.data] })));
+  await page.locator('#drop').dispatchEvent('drop', { dataTransfer: handle });
+  const rows = page.locator('section.upload');
+  await rows.nth(1).waitFor();
+  for (let i = 0; i < files.length; i++) {
+    const row = rows.nth(i);
+    await row.getByLabel('Placement').fill(files[i].placement);
+    await row.getByRole('button', { name: 'Preview' }).click();
+    await row.locator('.preview').waitFor();
+  }
+  const csvPreview = await rows.nth(1).locator('.summary').textContent();
+  assert(/Preview \(nothing stored yet\)/.test(csvPreview), 'preview says nothing is stored');
+  assert(/Rejected lines/.test(csvPreview) && /\b1\b/.test(csvPreview), `rejected first line listed: ${csvPreview.slice(0, 300)}`);
+  const streams = await api('GET', `/sessions/${sessionId}/streams`);
+  assert(streams.length === 2 && streams.every((s) => s.sample_count === 0), 'preview stored no samples');
+  await screenshot('upload-preview');
+  for (let i = 0; i < files.length; i++) {
+    await rows.nth(i).getByRole('button', { name: 'Commit' }).click();
+    await rows.nth(i).locator('.stored').waitFor();
+    assert((await rows.nth(i).locator('progress').evaluate((p) => p.value)) === 1, 'progress complete');
+  }
+  await screenshot('upload-committed');
+  const after = await api('GET', `/sessions/${sessionId}/streams`);
+  assert(after.every((s) => s.sample_count > 500), `samples stored: ${after.map((s) => s.sample_count)}`);
+});
+
+await step('session view: exposure card with traffic light, time series, spectrum, bands; zoom to full resolution', async () => {
+  await go(`#/sessions/${sessionId}`);
+  const card = page.locator('section.stream .exposure').first();
+  await card.locator('.light').waitFor();
+  const text = await card.textContent();
+  assert(/A\(8\) \d+\.\d\d m\/s²/.test(text), `A(8) shown: ${text}`);
+  assert(/(Below|Above) the (action|limit) value/.test(text), 'traffic light label');
+  assert(/Time allowed before action value/.test(text), 'time allowed');
+  await page.locator('section.stream .ts .u-over').first().waitFor();
+  await page.locator('section.stream .psd canvas').first().waitFor();
+  await page.locator('section.stream .bands canvas').first().waitFor();
+  const info = page.locator('.ts-info').first();
+  await page.waitForFunction(() => /points/.test(document.querySelector('.ts-info')?.textContent ?? ''));
+  await screenshot('session-view');
+  // Keyboard zoom: three times in halves the window to 1/8 of a ~10 s record → full resolution.
+  const zoomIn = page.locator('section.stream').first().getByRole('button', { name: 'Zoom in' });
+  for (let i = 0; i < 3; i++) {
+    const before = await info.textContent();
+    await zoomIn.focus();
+    await page.keyboard.press('Enter');
+    await page.waitForFunction((b) => document.querySelector('.ts-info').textContent !== b, before);
+  }
+  const zoomed = await info.textContent();
+  assert(/full resolution/.test(zoomed), `zoomed window at full resolution: ${zoomed}`);
+  await screenshot('session-zoomed');
+  // Whole-body, 2 h: the card recomputes.
+  await page.getByLabel('Exposure').selectOption('whole-body');
+  await card.getByText('Exposure (whole-body)').waitFor();
+  await page.getByRole('button', { name: 'Compute H1' }).click();
+  await page.waitForFunction(() => /H1 from stream/.test(document.getElementById('tr-msg').textContent));
+  await page.locator('.chart.tr canvas').waitFor();
+  await screenshot('session-transmissibility');
+});
+
+await step('sessions list filters by activity', async () => {
+  await go(`#/sessions?study_id=${studyId}`);
+  assert(await page.getByRole('link', { name: `#${sessionId}` }).isVisible(), 'session listed in its study');
+  await page.getByLabel('Activity').fill('no-such-activity');
+  await page.getByRole('button', { name: 'Filter' }).click();
+  await page.getByText('No sessions match.').waitFor();
+  await page.getByLabel('Activity').fill('drill');
+  await page.getByRole('button', { name: 'Filter' }).click();
+  await page.getByRole('link', { name: `#${sessionId}` }).waitFor();
+  await screenshot('sessions');
+});
+
+await step('live view shows a stream while vibrolab simulate feeds the WebSocket ingest', async () => {
+  const live = await api('POST', '/sessions', { subject_id: subjectId, activity: 'drill', condition: 'live' });
+  liveSessionId = live.id;
+  const stream = await api('POST', `/sessions/${live.id}/streams`, { placement: 'knee', sample_rate_hz: 200 });
+  const { token } = await api('POST', '/tokens', { name: `browser test ingest ${stamp}` });
+  await go(`#/sessions/${live.id}/live`);
+  await page.locator('.badge[data-state=open]').waitFor();
+  const ws = new WebSocket(`${BASE.replace(/^http/, 'ws')}/api/v1/streams/${stream.id}/ingest?format=serial_plotter`, {
+    headers: { authorization: `Bearer ${token}` },
+  });
+  const acks = [];
+  await new Promise((res, rej) => {
+    ws.once('error', rej);
+    ws.on('message', (m) => {
+      const f = JSON.parse(m.toString());
+      if (f.type === 'hello') res();
+      if (f.type === 'ack') acks.push(f);
+      if (f.type === 'error') rej(new Error(`ingest error ${m}`));
+    });
+  });
+  // The virtual Arduino, paced in real time, 200 Hz, batches of 20 lines (0.1 s).
+  const sim = spawn(BIN, ['simulate', '--stdout', '--realtime', '--format', 'serial_plotter', '--rate', '200',
+    '--scenario', 'drill_wood', '--placement', 'knee', '--duration', '4'], { stdio: ['ignore', 'pipe', 'inherit'] });
+  let lines = [];
+  let seq = 0;
+  for await (const line of createInterface({ input: sim.stdout })) {
+    lines.push(line);
+    if (lines.length === 20) {
+      ws.send(JSON.stringify({ seq, t0_s: seq * 0.1, lines: `${lines.join('\r\n')}\r\n` }));
+      seq += 1;
+      lines = [];
+    }
+  }
+  const deadline = Date.now() + 10000;
+  while (acks.length < seq && Date.now() < deadline) await new Promise((r) => setTimeout(r, 50));
+  assert(acks.length === seq && seq >= 30, `every batch acknowledged: ${acks.length}/${seq}`);
+  await page.locator('.badge[data-state=live]').waitFor();
+  await page.waitForFunction((n) => {
+    const m = /(\d+) batches/.exec(document.querySelector('.live .stats').textContent);
+    return m && Number(m[1]) >= n;
+  }, seq);
+  const stats = await page.locator('.live .stats').textContent();
+  assert(new RegExp(`${seq} batches`).test(stats), `all batches seen live: ${stats}`);
+  await screenshot('live');
+  ws.close();
+  const stored = await api('GET', `/streams/${stream.id}`);
+  assert(stored.sample_count === acks.reduce((a, f) => a + f.accepted, 0), 'live samples stored');
+});
+
+await step('models: template, fill from subject, frequencies, mode shapes, FRF over a measured spectrum', async () => {
+  await go('#/models');
+  await page.getByLabel('Template').selectOption('elbow_2dof');
+  await page.getByLabel('Fill from subject').selectOption(String(subjectId));
+  await page.getByRole('button', { name: 'Fill parameters' }).click();
+  await page.getByText(/Filled from subject S1: .*forearm_length_m/).waitFor();
+  assert((await page.locator('input[name=forearm_length_m]').inputValue()) === '0.27', 'forearm length from subject');
+  await page.getByRole('button', { name: 'Solve' }).click();
+  await page.locator('#solution > table > tbody > tr').first().waitFor();
+  assert((await page.locator('#solution > table > tbody > tr').count()) === 2, 'two modes');
+  await page.locator('#solution .frf canvas').waitFor();
+  await page.locator('#measured').getByLabel('Session').selectOption(String(sessionId));
+  await page.waitForFunction(() => document.querySelector('#measured [name=output]').options.length > 1);
+  await page.getByRole('button', { name: 'FRF over the measured spectrum' }).click();
+  await page.locator('#compare-out table').waitFor();
+  await screenshot('models');
+});
+
+await step('daily exposure: declared task plus a measured one', async () => {
+  await go('#/daily');
+  await page.getByLabel('Task 1 vibration value (m/s²)').fill('4');
+  await page.getByLabel('Task 1 duration (h)').fill('2');
+  await page.getByRole('button', { name: 'Add measured task' }).click();
+  await page.getByLabel('Task 2 duration (h)').fill('1');
+  await page.getByRole('button', { name: 'Compute the day' }).click();
+  const res = page.locator('#daily-result');
+  await res.locator('.light').waitFor();
+  const text = await res.textContent();
+  assert(/A\(8\) \d+\.\d\d m\/s²/.test(text), `daily A(8): ${text}`);
+  // More than a day: each field is in range, the API refuses the sum and says why.
+  allowed.push([422, '/api/v1/exposure/daily']);
+  await page.getByLabel('Task 1 duration (h)').fill('20');
+  await page.getByLabel('Task 2 duration (h)').fill('20');
+  await page.getByRole('button', { name: 'Compute the day' }).click();
+  await page.locator('#daily-error').waitFor({ state: 'visible' });
+  const dayErr = await page.locator('#daily-error').textContent();
+  assert(/40 h/.test(dayErr) && /field: tasks/.test(dayErr), `error says the day is too long: ${dayErr}`);
+  await screenshot('daily-error');
+  allowed.length = 0;
+  await page.getByLabel('Task 1 duration (h)').fill('2');
+  await page.getByLabel('Task 2 duration (h)').fill('1');
+  await page.getByRole('button', { name: 'Compute the day' }).click();
+  await page.locator('#daily-error').waitFor({ state: 'hidden' });
+  await res.locator('.light').waitFor();
+  await screenshot('daily');
+});
+
+await step('sensors: register one and open the calibration wizard', async () => {
+  await go('#/sensors');
+  await page.getByLabel('Serial or board label').fill(`board-${stamp}`);
+  await page.getByRole('button', { name: 'Register sensor' }).click();
+  await page.waitForURL(/#\/sensors\/\d+$/);
+  await page.getByRole('heading', { name: 'Six-position calibration' }).waitFor();
+  await screenshot('sensor-calibration');
+  await go('#/sensors');
+  assert(await page.getByRole('link', { name: `board-${stamp}` }).isVisible(), 'sensor listed');
+  await screenshot('sensors');
+});
+
+await step('API tokens: create (secret shown once) and revoke', async () => {
+  await go('#/tokens');
+  await page.getByLabel('Label').fill(`notebook ${stamp}`);
+  await page.getByRole('button', { name: 'Create token' }).click();
+  const secret = await page.locator('#secret').textContent();
+  assert(secret.length >= 20, 'secret shown');
+  const me = await fetch(`${BASE}/api/v1/me`, { headers: { authorization: `Bearer ${secret}` } });
+  assert(me.ok, 'the shown token authenticates');
+  await screenshot('tokens');
+  await page.getByRole('button', { name: `Revoke notebook ${stamp}` }).click();
+  await page.getByRole('cell', { name: /revoked/ }).first().waitFor();
+});
+
+await step('PDF report download', async () => {
+  if (!REPORTS) {
+    console.log('     SKIPPED: report step (reports branch not merged; set VIBROLAB_BROWSER_REPORTS=1)');
+    return;
+  }
+  await go(`#/sessions/${sessionId}`);
+  const [download] = await Promise.all([page.waitForEvent('download'), page.locator('#report-pdf').click()]);
+  const file = join(ARTIFACTS, `session-${sessionId}.pdf`);
+  await download.saveAs(file);
+  const head = readFileSync(file).subarray(0, 5).toString('latin1');
+  assert(head === '%PDF-', `the report is a PDF (starts ${JSON.stringify(head)})`);
+  console.log(`     report ${file}`);
+});
+
+await step('tablet viewport: the session view reflows without horizontal scrolling', async () => {
+  await page.setViewportSize({ width: 820, height: 1180 });
+  await go(`#/sessions/${sessionId}`);
+  await page.locator('section.stream .exposure .light').first().waitFor();
+  await page.locator('section.stream .psd canvas').first().waitFor();
+  const overflow = await page.evaluate(() => document.documentElement.scrollWidth - document.documentElement.clientWidth);
+  assert(overflow <= 0, `no horizontal overflow (${overflow} px)`);
+  await screenshot('session-tablet');
+  await page.setViewportSize({ width: 1366, height: 900 });
+});
+
+await step('sign out returns to the sign-in page', async () => {
+  allowed.push([401, '/api/v1/me']);
+  await go('#/sessions');
+  await page.getByRole('button', { name: 'Sign out' }).click();
+  await page.getByRole('heading', { name: 'Sign in' }).waitFor();
+  allowed.length = 0;
+});
+
+await step('no console errors and no page errors', async () => {
+  assert(problems.length === 0, problems.join('\n'));
+});
+
+await browser.close();
+writeFileSync(join(ARTIFACTS, 'result.txt'), `${passed} passed, ${failed} failed\n`);
+console.log(`browser: ${passed} passed, ${failed} failed`);
+process.exit(failed ? 1 : 0);

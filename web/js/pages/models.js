@@ -1,0 +1,188 @@
+// Models: pick a template, fill it from a subject's anthropometry, solve (natural
+// frequencies, mode shapes), FRF over a measured spectrum, and fit to a measured
+// transmissibility.
+import { api, all } from '../api.js';
+import { page, esc, num, showError, options } from '../ui.js';
+import { chart } from '../chart.js';
+
+// Template parameter ← subject anthropometry field, where the names differ.
+const FROM_SUBJECT = { upper_arm_mass_kg: 'arm_mass_kg', upper_arm_length_m: 'arm_length_m' };
+
+export async function view() {
+  const [templates, subjects, sessions] = await Promise.all([api('GET', '/models/templates'), all('/subjects'), all('/sessions', 500)]);
+  const list = Array.isArray(templates) ? templates : templates.templates ?? templates.items ?? [];
+  const main = page(
+    'Models',
+    `<form id="model-form" class="panel">
+      <div class="inline">
+        <label>Template <select name="template">${options(list, (t) => t.template, (t) => t.template)}</select></label>
+        <label>Fill from subject <select id="subject"><option value="">—</option>${options(subjects, (s) => s.id, (s) => s.code)}</select></label>
+        <button type="button" id="fill" class="secondary">Fill parameters</button>
+      </div>
+      <p id="template-info" class="hint"></p>
+      <div id="params" class="grid"></div>
+      <div class="actions"><button type="submit">Solve</button></div>
+      <p id="model-error" hidden></p>
+    </form>
+    <section id="solution" class="panel" hidden aria-live="polite"></section>
+    <section class="panel" aria-labelledby="measured-title"><h3 id="measured-title">Against a measurement</h3>
+      <form id="measured" class="inline">
+        <label>Session <select name="session"><option value="">—</option>${options(sessions, (s) => s.id, (s) => `#${s.id} ${s.activity} ${s.condition}`)}</select></label>
+        <label>Input stream <select name="input"></select></label>
+        <label>Output stream <select name="output"></select></label>
+        <label>Axis <select name="axis"><option>z</option><option>x</option><option>y</option></select></label>
+        <button type="submit">FRF over the measured spectrum</button>
+        <button type="button" id="fit" class="secondary">Fit to the measured transmissibility</button>
+      </form>
+      <div id="fit-params" class="checks"></div>
+      <div class="chart compare"></div>
+      <div id="compare-out" aria-live="polite"></div>
+    </section>`,
+  );
+  const form = main.querySelector('#model-form');
+  const params = main.querySelector('#params');
+  const err = main.querySelector('#model-error');
+  const current = () => list.find((t) => t.template === form.elements.template.value);
+  const hasBase = () => ['sdof', 'chain'].includes(form.elements.template.value);
+  const renderParams = () => {
+    const t = current();
+    main.querySelector('#template-info').textContent = t ? `${t.description} (${t.source}). DOFs: ${t.dofs}.` : '';
+    params.innerHTML = (t?.parameters ?? [])
+      .map((p) => {
+        const label = `${esc(p.name)} <span class="unit">(${esc(p.unit)})</span>`;
+        if (p.choices) return `<label title="${esc(p.description)}">${label} <select name="${esc(p.name)}">${options(p.choices, (c) => c, (c) => c, p.default)}</select></label>`;
+        if (Array.isArray(p.default)) return `<label title="${esc(p.description)}">${label} <input name="${esc(p.name)}" data-list="1" value="${p.default.join(', ')}"></label>`;
+        return `<label title="${esc(p.description)}">${label} <input name="${esc(p.name)}" type="number" step="any" value="${p.default}"></label>`;
+      })
+      .join('');
+    main.querySelector('#fit-params').innerHTML = (t?.parameters ?? [])
+      .filter((p) => typeof p.default === 'number' && p.default > 0)
+      .map((p) => `<label class="check"><input type="checkbox" name="fit" value="${esc(p.name)}"${/spring|stiffness/.test(p.name) ? ' checked' : ''}> fit ${esc(p.name)}</label>`)
+      .join('');
+  };
+  const model = () => {
+    const parameters = {};
+    for (const el of params.querySelectorAll('[name]')) {
+      if (el.dataset.list) parameters[el.name] = el.value.split(/[,\s]+/).filter(Boolean).map(Number);
+      else if (el.type === 'number') parameters[el.name] = Number(el.value);
+      else parameters[el.name] = el.value;
+    }
+    return { template: form.elements.template.value, parameters };
+  };
+  form.elements.template.addEventListener('change', renderParams);
+  renderParams();
+  main.querySelector('#fill').addEventListener('click', async () => {
+    const id = main.querySelector('#subject').value;
+    if (!id) return;
+    try {
+      const s = await api('GET', `/subjects/${id}`);
+      const a = s.anthropometry ?? {};
+      const filled = [];
+      for (const el of params.querySelectorAll('input[type=number]')) {
+        const v = a[FROM_SUBJECT[el.name] ?? el.name];
+        if (typeof v === 'number') {
+          el.value = v;
+          filled.push(el.name);
+        }
+      }
+      err.hidden = false;
+      err.className = 'hint';
+      err.textContent = filled.length ? `Filled from subject ${s.code}: ${filled.join(', ')}.` : `Subject ${s.code} has no anthropometry this template uses.`;
+    } catch (e) {
+      showError(err, e);
+    }
+  });
+  form.addEventListener('submit', async (e) => {
+    e.preventDefault();
+    err.hidden = true;
+    try {
+      const m = model();
+      const sol = await api('POST', '/models/solve', m);
+      const frf = await api('POST', '/models/frf', { model: m, frequencies: { start_hz: 0.5, stop_hz: 500, points: 400, spacing: 'logarithmic' } });
+      const out = main.querySelector('#solution');
+      out.hidden = false;
+      out.innerHTML = `<h3>Natural frequencies and mode shapes</h3>
+        <table><thead><tr><th>Mode</th><th>f (Hz)</th><th>ω (rad/s)</th><th>ζ</th><th>Shape (mass-normalised)</th></tr></thead><tbody>${
+          sol.modes.map((md, i) => `<tr><td>${i + 1}</td><td>${num(md.frequency_hz, 3)}</td><td>${num(md.omega_rad_s, 2)}</td><td>${num(md.damping_ratio, 3)}</td><td>${md.shape.map((v) => num(v, 4)).join(', ')}</td></tr>`).join('')
+        }</tbody></table>
+        ${sol.warnings?.length ? `<ul class="warnings">${sol.warnings.map((w) => `<li>${esc(w.message ?? w)}</li>`).join('')}</ul>` : ''}
+        <h4>FRF (${esc(frf.kind)})</h4><div class="chart frf"></div>`;
+      await chart(out.querySelector('.frf'), {
+        xLabel: 'frequency (Hz)',
+        yLabel: '|H|',
+        logX: true,
+        logY: true,
+        series: frf.outputs.map((c, i) => ({ label: `DOF ${i}` })),
+        data: [frf.frequency_hz, ...frf.outputs.map((c) => c.magnitude.map((v) => Math.max(v, 1e-12)))],
+      });
+    } catch (x) {
+      showError(err, x, form);
+    }
+  });
+
+  const mform = main.querySelector('#measured');
+  const cout = main.querySelector('#compare-out');
+  mform.elements.session.addEventListener('change', async () => {
+    const id = mform.elements.session.value;
+    const streams = id ? await api('GET', `/sessions/${id}/streams`) : [];
+    const o = (sel) => `<option value="">—</option>${options(streams, (s) => s.id, (s) => `${s.placement} (#${s.id})`, sel)}`;
+    mform.elements.input.innerHTML = o(streams[0]?.id);
+    mform.elements.output.innerHTML = o(streams[1]?.id ?? streams[0]?.id);
+  });
+  mform.addEventListener('submit', async (e) => {
+    e.preventDefault();
+    const f = new FormData(mform);
+    try {
+      if (!f.get('output')) throw new Error('Choose a session and an output stream.');
+      const body = { model: model(), stream_id: Number(f.get('output')), axis: f.get('axis') };
+      // The model transmissibility overlay needs a template with a base (sdof, chain).
+      if (hasBase() && f.get('input') && f.get('input') !== f.get('output')) body.input_stream_id = Number(f.get('input'));
+      const r = await api('POST', '/models/compare', body);
+      const psd = r.psd;
+      const start = psd.frequency_hz[0] > 0 ? 0 : 1;
+      const fr = psd.frequency_hz.slice(start);
+      const frf = await api('POST', '/models/frf', { model: body.model, frequencies: { frequencies_hz: fr } });
+      const dof = frf.outputs.length - 1;
+      await chart(main.querySelector('.chart.compare'), {
+        xLabel: 'frequency (Hz)',
+        yLabel: 'PSD (m/s²)²/Hz',
+        logY: true,
+        series: [{ label: 'measured PSD' }, { label: `model |H| (DOF ${dof})`, scale: 'y2', color: '#d1242f' }],
+        data: [fr, psd.psd_m2_s4_hz.slice(start).map((v) => Math.max(v, 1e-12)), frf.outputs[dof].magnitude.map((v) => Math.max(v, 1e-12))],
+        y2: { distr: 3 },
+      });
+      cout.innerHTML = `<table><thead><tr><th>Mode</th><th>model f (Hz)</th><th>nearest measured peak (Hz)</th><th>difference</th></tr></thead><tbody>${
+        r.modes.map((m, i) => `<tr><td>${i + 1}</td><td>${num(m.frequency_hz, 2)}</td><td>${num(m.nearest_peak_hz, 2)}</td><td>${m.relative_difference == null ? '–' : `${num(m.relative_difference * 100, 1)} %`}</td></tr>`).join('')
+      }</tbody></table>${r.transmissibility ? '<p class="hint">Model transmissibility over the measured H1 is included in the answer (needs a template with a base).</p>' : ''}`;
+    } catch (x) {
+      showError(cout, x);
+    }
+  });
+  main.querySelector('#fit').addEventListener('click', async () => {
+    const f = new FormData(mform);
+    try {
+      if (!f.get('input') || !f.get('output') || f.get('input') === f.get('output')) throw new Error('Choose two different streams of one session to fit to their transmissibility.');
+      const names = [...main.querySelectorAll('[name=fit]:checked')].map((c) => c.value);
+      if (!names.length) throw new Error('Tick at least one parameter to fit.');
+      const t = await api('GET', `/sessions/${f.get('session')}/transmissibility?input=${f.get('input')}&output=${f.get('output')}&axis=${f.get('axis')}`);
+      const keep = t.frequency_hz.map((fr, i) => fr > 0 && t.magnitude[i] > 0);
+      const pick = (a) => a.filter((_, i) => keep[i]);
+      const m = model();
+      const r = await api('POST', '/models/fit', {
+        model: m,
+        fit: names.map((name) => ({ name })),
+        measurement: { frequency_hz: pick(t.frequency_hz), magnitude: pick(t.magnitude), coherence: pick(t.coherence) },
+        input: 'template_base',
+        output_dof: Math.max(0, (current()?.dofs.split(',').length ?? 1) - 1),
+      });
+      const fitted = r.parameters ?? r.fitted ?? {};
+      cout.innerHTML = `<h4>Fit</h4><table class="kv"><tbody>${Object.entries(fitted)
+        .map(([k, v]) => `<tr><th scope="row">${esc(k)}</th><td>${typeof v === 'number' ? num(v, 4) : esc(JSON.stringify(v))}</td></tr>`)
+        .join('')}
+        ${r.r_squared != null ? `<tr><th scope="row">R² (log magnitude)</th><td>${num(r.r_squared, 4)}</td></tr>` : ''}
+        ${r.termination ? `<tr><th scope="row">stopped because</th><td>${esc(r.termination)}</td></tr>` : ''}</tbody></table>`;
+    } catch (x) {
+      showError(cout, x);
+    }
+  });
+}

@@ -1,0 +1,253 @@
+// One session: a panel per stream (zoomable time series decimated by the server,
+// spectrum, one-third-octave bars, exposure card) and the transmissibility between two
+// chosen streams.
+import { api, qs } from '../api.js';
+import { page, esc, num, date, hours, light, showError, options, VALUES } from '../ui.js';
+import { chart } from '../chart.js';
+
+const POINTS = 2000;
+
+export async function view(id) {
+  const [session, streams] = await Promise.all([api('GET', `/sessions/${id}`), api('GET', `/sessions/${id}/streams`)]);
+  const subject = await api('GET', `/subjects/${session.subject_id}`).catch(() => null);
+  const main = page(
+    `Session #${session.id}: ${session.activity}${session.condition ? ` · ${session.condition}` : ''}`,
+    `<p class="meta">Subject <a href="#/subjects/${session.subject_id}">${esc(subject?.code ?? session.subject_id)}</a>
+      · ${esc(session.posture || 'posture not recorded')} · ${esc(session.location || 'location not recorded')} · started ${date(session.started_at)}</p>
+    ${session.notes ? `<p>${esc(session.notes)}</p>` : ''}
+    <div class="toolbar">
+      <a class="button" href="#/sessions/${id}/upload">Upload captures</a>
+      <a class="button" href="#/sessions/${id}/live">Live view</a>
+      <a class="button secondary" id="report-pdf" href="/api/v1/sessions/${id}/report?format=pdf" download="session-${id}.pdf">Download PDF report</a>
+      <a class="button secondary" href="/api/v1/sessions/${id}/report?format=html" target="_blank" rel="noopener">HTML report</a>
+      <label>Exposure <select id="kind"><option value="hand-arm">hand-arm (ISO 5349)</option><option value="whole-body">whole-body (ISO 2631)</option></select></label>
+      <label>Daily duration (h) <input id="exposure-hours" type="number" min="0.01" max="24" step="0.25" value="8" class="short"></label>
+    </div>
+    ${streams.length === 0 ? `<p>No streams yet: <a href="#/sessions/${id}/upload">upload a capture</a> or stream one live.</p>` : ''}
+    <div id="streams"></div>
+    ${streams.length >= 2 ? transmissibilityForm(streams) : ''}`,
+  );
+  const panels = main.querySelector('#streams');
+  const cards = [];
+  for (const st of streams) {
+    const section = document.createElement('section');
+    section.className = 'panel stream';
+    section.setAttribute('aria-labelledby', `stream-${st.id}-title`);
+    section.innerHTML = `<h3 id="stream-${st.id}-title">${esc(st.placement)} <span class="meta">stream #${st.id} · ${st.sample_count} samples at ${num(st.sample_rate_hz, 0)} Hz${st.axis_orientation ? ` · ${esc(st.axis_orientation)}` : ''}</span></h3>
+      <div class="stream-grid">
+        <div class="exposure card" aria-live="polite"><p class="pending">computing exposure…</p></div>
+        <div class="chart-box wide">
+          <div class="chart-head"><h4>Time series</h4>
+            <span class="zoom" role="group" aria-label="Zoom the time series">
+              <button type="button" class="small" data-zoom="in">Zoom in</button>
+              <button type="button" class="small" data-zoom="out">Zoom out</button>
+              <button type="button" class="small" data-zoom="full">Full record</button>
+            </span></div>
+          <div class="chart ts"></div>
+          <p class="hint ts-info">Drag across the chart to zoom; the server sends full resolution once the window is short enough.</p>
+        </div>
+        <div class="chart-box"><h4>Spectrum (Welch PSD)</h4><div class="chart psd"></div><p class="hint peaks"></p></div>
+        <div class="chart-box"><h4>One-third-octave bands</h4><div class="chart bands"></div></div>
+      </div>`;
+    panels.append(section);
+    if (!st.sample_count) {
+      section.querySelector('.stream-grid').innerHTML = '<p class="hint">No samples yet.</p>';
+      continue;
+    }
+    cards.push([st, section.querySelector('.exposure')]);
+    timeSeries(st, section);
+    spectrum(st, section);
+    bands(st, section);
+  }
+  const refresh = () => cards.forEach(([st, el]) => exposure(st, el));
+  main.querySelector('#kind').addEventListener('change', refresh);
+  main.querySelector('#exposure-hours').addEventListener('change', refresh);
+  refresh();
+  const tf = main.querySelector('#transmissibility');
+  if (tf) tf.addEventListener('submit', (e) => {
+    e.preventDefault();
+    transmissibility(id, tf);
+  });
+}
+
+async function exposure(st, el) {
+  const kind = document.getElementById('kind').value;
+  const h = Number(document.getElementById('exposure-hours').value) || 8;
+  el.innerHTML = '<p class="pending">computing exposure…</p>';
+  try {
+    const e = await api('GET', `/streams/${st.id}/exposure${qs({ kind, exposure_hours: h })}`);
+    const d = e.daily ?? {};
+    const value = kind === 'hand-arm' ? `a_hv ${num(e.a_hv_m_s2)} m/s²` : `a_w ${num(Math.max(...['x', 'y', 'z'].map((a) => (e.axes?.[a]?.weighted_rms_m_s2 ?? 0) * (e.axes?.[a]?.k ?? 1))))} m/s²`;
+    const [eav, elv] = VALUES[kind];
+    el.innerHTML = `<h4>Exposure (${esc(kind)})</h4>
+      ${light(d.status, `A(8) ${num(d.a8_m_s2)} m/s²`)}
+      <table class="kv"><tbody>
+        <tr><th scope="row">${kind === 'hand-arm' ? 'Vibration total value' : 'Highest weighted axis'}</th><td>${value}</td></tr>
+        <tr><th scope="row">A(8) for ${num(h, 2)} h</th><td>${num(d.a8_m_s2)} m/s² <span class="hint">(action ${eav}, limit ${elv})</span></td></tr>
+        <tr><th scope="row">Exposure points</th><td>${num(d.points, 0)} <span class="hint">(action 100, limit 400)</span></td></tr>
+        ${kind === 'whole-body' ? `<tr><th scope="row">VDV</th><td>${num(d.vdv_m_s1_75)} m/s<sup>1.75</sup></td></tr>` : ''}
+        <tr><th scope="row">Time allowed before action value</th><td>${hours(d.time_to_action_value_h)}</td></tr>
+        <tr><th scope="row">Time allowed before limit value</th><td>${hours(d.time_to_limit_value_h)}</td></tr>
+      </tbody></table>
+      ${e.warnings?.length ? `<details><summary>${e.warnings.length} warning${e.warnings.length === 1 ? '' : 's'}</summary><ul>${e.warnings.map((w) => `<li>${esc(w.message)}</li>`).join('')}</ul></details>` : '<p class="hint">No warnings.</p>'}`;
+  } catch (err) {
+    showError(el, err);
+  }
+}
+
+async function timeSeries(st, section) {
+  const box = section.querySelector('.ts');
+  const info = section.querySelector('.ts-info');
+  let full = null;
+  let plot = null;
+  let rate = st.sample_rate_hz;
+  const load = async (from, to) => {
+    const d = await api('GET', `/streams/${st.id}/samples${qs({ format: 'json', max_points: POINTS, from_s: from, to_s: to })}`);
+    return [d.t_s, d.x_m_s2, d.y_m_s2, d.z_m_s2];
+  };
+  const show = async (from, to) => {
+    try {
+      const data = await load(from, to);
+      const n = data[0].length;
+      if (from === undefined) full = [data[0][0], data[0][n - 1]];
+      const span = from === undefined ? full : [from, to];
+      const secs = span[1] - span[0];
+      if (from === undefined) rate = st.sample_count / Math.max(secs, 1e-9);
+      const fullRes = secs * rate <= POINTS;
+      info.textContent = `${num(span[0], 3)}–${num(span[1], 3)} s: ${n} points${fullRes ? ' (full resolution)' : ' (decimated min/max by the server)'}.`;
+      if (!plot) {
+        plot = await chart(box, {
+          xLabel: 'time (s)',
+          yLabel: 'm/s²',
+          series: [{ label: 'x' }, { label: 'y' }, { label: 'z' }],
+          data,
+          cursor: { drag: { x: true, y: false, setScale: false } },
+          hooks: {
+            setSelect: [
+              (u) => {
+                if (u.select.width < 3) return;
+                const a = u.posToVal(u.select.left, 'x');
+                const b = u.posToVal(u.select.left + u.select.width, 'x');
+                u.setSelect({ left: 0, width: 0, top: 0, height: 0 }, false);
+                show(a, b);
+              },
+            ],
+          },
+        });
+        if (plot) plot.over.addEventListener('dblclick', () => show());
+      } else {
+        plot.setData(data, false);
+        plot.setScale('x', { min: span[0], max: span[1] });
+      }
+      box.dataset.from = span[0];
+      box.dataset.to = span[1];
+    } catch (err) {
+      showError(info, err);
+    }
+  };
+  section.querySelectorAll('[data-zoom]').forEach((b) =>
+    b.addEventListener('click', () => {
+      if (!full) return;
+      const a = Number(box.dataset.from);
+      const z = Number(box.dataset.to);
+      const mid = (a + z) / 2;
+      const half = (z - a) / 2;
+      if (b.dataset.zoom === 'full') show();
+      else if (b.dataset.zoom === 'in') show(mid - half / 2, mid + half / 2);
+      else {
+        const lo = Math.max(full[0], mid - half * 2);
+        const hi = Math.min(full[1], mid + half * 2);
+        if (lo <= full[0] && hi >= full[1]) show();
+        else show(lo, hi);
+      }
+    }),
+  );
+  await show();
+}
+
+async function spectrum(st, section) {
+  const box = section.querySelector('.psd');
+  try {
+    const s = await api('GET', `/streams/${st.id}/spectrum`);
+    const f = s.x.frequency_hz;
+    const start = f[0] > 0 ? 0 : 1;
+    const data = [f.slice(start), ...['x', 'y', 'z'].map((a) => s[a].psd_m2_s4_hz.slice(start).map((v) => Math.max(v, 1e-12)))];
+    await chart(box, { xLabel: 'frequency (Hz)', yLabel: '(m/s²)²/Hz', logY: true, series: [{ label: 'x' }, { label: 'y' }, { label: 'z' }], data, height: 200 });
+    const peaks = ['x', 'y', 'z'].map((a) => `${a}: ${s[a].peaks.slice(0, 3).map((p) => `${num(p.refined_hz ?? p.frequency_hz, 1)} Hz`).join(', ') || '–'}`);
+    section.querySelector('.peaks').textContent = `Peaks — ${peaks.join('; ')}. ${s.segments} segments of ${s.segment_len} (${s.window}), Δf ${num(s.df_hz, 3)} Hz.`;
+  } catch (err) {
+    showError(box, err);
+  }
+}
+
+async function bands(st, section) {
+  const box = section.querySelector('.bands');
+  try {
+    const t = await api('GET', `/streams/${st.id}/third-octave`);
+    const labels = t.x.bands.map((b) => b.nominal_hz);
+    // Grouped bars: x, y, z side by side around each band's index.
+    const x = [];
+    const ys = [[], [], []];
+    t.x.bands.forEach((_, i) => {
+      ['x', 'y', 'z'].forEach((a, k) => {
+        x.push(i + (k - 1) * 0.28);
+        ys.forEach((col, j) => col.push(j === k ? t[a].bands[i].band_rms_m_s2 : null));
+      });
+    });
+    await chart(box, {
+      xLabel: 'band centre (Hz)',
+      yLabel: 'r.m.s. (m/s²)',
+      bars: true,
+      series: [{ label: 'x' }, { label: 'y' }, { label: 'z' }],
+      data: [x, ...ys],
+      height: 200,
+      cursor: { drag: { x: false, y: false } },
+      xAxis: {
+        splits: () => labels.map((_, i) => i).filter((i) => i % Math.ceil(labels.length / 12) === 0),
+        values: (u, splits) => splits.map((i) => fmtHz(labels[i])),
+      },
+    });
+  } catch (err) {
+    showError(box, err);
+  }
+}
+
+const fmtHz = (f) => (f === undefined ? '' : f >= 1000 ? `${f / 1000}k` : String(f));
+
+function transmissibilityForm(streams) {
+  const opts = (sel) => options(streams, (s) => s.id, (s) => `${s.placement} (#${s.id})`, sel);
+  // Welch needs several segments in the common span: about a quarter of the shorter record.
+  const shortest = Math.min(...streams.map((s) => s.sample_count || 0));
+  const seg = Math.max(128, Math.min(1024, 2 ** Math.floor(Math.log2(Math.max(1, shortest / 4)))));
+  return `<section class="panel" aria-labelledby="tr-title"><h3 id="tr-title">Transmissibility between two streams</h3>
+    <form id="transmissibility" class="inline">
+      <label>Input <select name="input">${opts(streams[0].id)}</select></label>
+      <label>Output <select name="output">${opts(streams[1].id)}</select></label>
+      <label>Axis <select name="axis"><option>z</option><option>x</option><option>y</option></select></label>
+      <label>Segment length <select name="segment_len">${[128, 256, 512, 1024, 2048, 4096].map((n) => `<option${n === seg ? ' selected' : ''}>${n}</option>`).join('')}</select></label>
+      <button type="submit">Compute H1</button>
+    </form>
+    <div class="chart tr"></div><p id="tr-msg" class="hint"></p></section>`;
+}
+
+async function transmissibility(id, form) {
+  const f = new FormData(form);
+  const box = document.querySelector('.chart.tr');
+  const msg = document.getElementById('tr-msg');
+  msg.className = 'hint';
+  msg.textContent = 'computing…';
+  try {
+    const t = await api('GET', `/sessions/${id}/transmissibility${qs({ input: f.get('input'), output: f.get('output'), axis: f.get('axis'), segment_len: f.get('segment_len') })}`);
+    const start = t.frequency_hz[0] > 0 ? 0 : 1;
+    await chart(box, {
+      xLabel: 'frequency (Hz)',
+      yLabel: '|H1|',
+      logY: true,
+      series: [{ label: '|H1|' }, { label: 'coherence γ²', scale: 'y2', color: '#888' }],
+      data: [t.frequency_hz.slice(start), t.magnitude.slice(start).map((v) => Math.max(v, 1e-9)), t.coherence.slice(start)],
+    });
+    msg.textContent = `H1 from stream #${t.input} to #${t.output}, axis ${t.axis}, at ${num(t.sample_rate_hz, 1)} Hz over the common time span.`;
+  } catch (err) {
+    showError(msg, err);
+  }
+}

@@ -1,0 +1,85 @@
+// Sessions: a filterable list, and the form that creates one.
+import { api, all, qs } from '../api.js';
+import { page, esc, date, onSubmit, options, hashParams } from '../ui.js';
+
+const FILTERS = ['study_id', 'subject_id', 'activity', 'started_from', 'started_to'];
+
+export async function list() {
+  const p = hashParams();
+  const filter = Object.fromEntries(FILTERS.map((k) => [k, p.get(k) ?? '']));
+  const offset = Number(p.get('offset') ?? 0);
+  const [studies, subjects] = await Promise.all([all('/studies'), all('/subjects')]);
+  const query = { ...filter };
+  for (const k of ['started_from', 'started_to']) if (query[k]) query[k] = new Date(query[k]).toISOString();
+  const res = await api('GET', `/sessions${qs({ ...query, limit: 50, offset })}`);
+  const code = Object.fromEntries(subjects.map((s) => [s.id, s.code]));
+  const main = page(
+    'Sessions',
+    `<form id="filter" class="panel inline" role="search" aria-label="Filter sessions">
+      <label>Study <select name="study_id"><option value="">all</option>${options(studies, (s) => s.id, (s) => s.name, filter.study_id)}</select></label>
+      <label>Subject <select name="subject_id"><option value="">all</option>${options(subjects, (s) => s.id, (s) => s.code, filter.subject_id)}</select></label>
+      <label>Activity <input name="activity" value="${esc(filter.activity)}" placeholder="drill"></label>
+      <label>Started from <input name="started_from" type="datetime-local" value="${esc(filter.started_from)}"></label>
+      <label>to <input name="started_to" type="datetime-local" value="${esc(filter.started_to)}"></label>
+      <button type="submit">Filter</button>
+      <a class="button" href="#/sessions/new">New session</a>
+    </form>
+    <p class="hint">${res.total} session${res.total === 1 ? '' : 's'}${res.total > res.items.length ? `, showing ${offset + 1}–${offset + res.items.length}` : ''}.</p>
+    <table><thead><tr><th>Id</th><th>Subject</th><th>Activity</th><th>Condition</th><th>Posture</th><th>Location</th><th>Started</th></tr></thead><tbody>${
+      res.items.map((s) => `<tr><td><a href="#/sessions/${s.id}">#${s.id}</a></td><td>${esc(code[s.subject_id] ?? s.subject_id)}</td>
+        <td><a href="#/sessions/${s.id}">${esc(s.activity)}</a></td><td>${esc(s.condition)}</td><td>${esc(s.posture)}</td><td>${esc(s.location)}</td><td>${date(s.started_at)}</td></tr>`).join('') ||
+      '<tr><td colspan="7">No sessions match.</td></tr>'
+    }</tbody></table>
+    <div class="pager">${offset > 0 ? `<a href="${link(filter, Math.max(0, offset - 50))}">← Previous</a>` : ''}
+      ${offset + res.items.length < res.total ? `<a href="${link(filter, offset + 50)}">Next →</a>` : ''}</div>`,
+  );
+  main.querySelector('#filter').addEventListener('submit', (e) => {
+    e.preventDefault();
+    const f = new FormData(e.target);
+    location.hash = link(Object.fromEntries(FILTERS.map((k) => [k, f.get(k)])), 0);
+  });
+}
+
+function link(filter, offset) {
+  const q = new URLSearchParams();
+  for (const [k, v] of Object.entries(filter)) if (v) q.set(k, v);
+  if (offset) q.set('offset', offset);
+  const s = q.toString();
+  return `#/sessions${s ? `?${s}` : ''}`;
+}
+
+export async function create() {
+  const subjects = await all('/subjects');
+  const studies = Object.fromEntries((await all('/studies')).map((s) => [s.id, s.name]));
+  const now = new Date(Date.now() - new Date().getTimezoneOffset() * 60000).toISOString().slice(0, 16);
+  const main = page(
+    'New session',
+    subjects.length === 0
+      ? '<p>Create a <a href="#/subjects/new">subject</a> first: every session belongs to one.</p>'
+      : `<form id="session-form" class="panel">
+      <div class="grid">
+        <label>Subject <select name="subject_id" required>${options(subjects, (s) => s.id, (s) => `${s.code} (${studies[s.study_id] ?? s.study_id})`, hashParams().get('subject_id'))}</select></label>
+        <label>Activity <input name="activity" required list="activities" placeholder="drill"></label>
+        <label>Condition <input name="condition" list="conditions" placeholder="empty"></label>
+        <label>Posture <input name="posture" list="postures" placeholder="elbow_90"></label>
+        <label>Location <input name="location" placeholder="lab"></label>
+        <label>Started at <input name="started_at" type="datetime-local" value="${now}"></label>
+      </div>
+      <label>Equipment and notes <textarea name="notes" rows="2" placeholder="drill model, bit, sensor mounting"></textarea></label>
+      <datalist id="activities"><option value="drill"><option value="scooter"><option value="grinder"></datalist>
+      <datalist id="conditions"><option value="empty"><option value="wood"><option value="concrete"><option value="with_damping"></datalist>
+      <datalist id="postures"><option value="elbow_90"><option value="elbow_180"><option value="standing"><option value="seated"></datalist>
+      <button type="submit">Create session</button>
+      <p id="session-error" hidden></p>
+    </form>`,
+  );
+  const form = main.querySelector('#session-form');
+  if (!form) return;
+  onSubmit(form, main.querySelector('#session-error'), async (v) => {
+    const body = { subject_id: Number(v.subject_id), activity: v.activity };
+    for (const k of ['condition', 'posture', 'location', 'notes']) if (v[k]) body[k] = v[k];
+    if (v.started_at) body.started_at = new Date(v.started_at).toISOString();
+    const s = await api('POST', '/sessions', body);
+    location.hash = `#/sessions/${s.id}/upload`;
+  });
+}

@@ -1,0 +1,145 @@
+// Upload captures into a session: several files dropped at once, one per placement;
+// each is first parsed with dry_run=true (what parsed, which lines were rejected and
+// why), and stored only when committed.
+import { api, upload, qs } from '../api.js';
+import { page, esc, num, showError, showOk } from '../ui.js';
+
+const PLACEMENTS = ['drill', 'handle', 'hand', 'wrist', 'elbow', 'shoulder', 'knee', 'hip', 'seat', 'scooter', 'ankle'];
+const FORMATS = ['auto', 'adafruit_sensortest', 'serial_plotter', 'sparkfun_example', 'csv'];
+
+const guessPlacement = (name) => PLACEMENTS.find((p) => name.toLowerCase().includes(p)) ?? '';
+
+export async function view(id) {
+  const [session, streams] = await Promise.all([api('GET', `/sessions/${id}`), api('GET', `/sessions/${id}/streams`)]);
+  const main = page(
+    `Upload captures: session #${session.id} (${session.activity})`,
+    `<p><a href="#/sessions/${id}">← Back to the session</a></p>
+    <div id="drop" class="dropzone" tabindex="0" role="button" aria-describedby="drop-hint">
+      <p><strong>Drop capture files here</strong>, one per sensor placement, or <label class="filepick">choose files<input id="files" type="file" multiple class="sr-only"></label>.</p>
+      <p id="drop-hint" class="hint">Serial Monitor logs, sketch output or CSV; the format is detected. Each file is parsed first and stored only when you commit it.</p>
+    </div>
+    <div id="uploads"></div>
+    <p id="upload-msg" hidden></p>`,
+  );
+  const list = main.querySelector('#uploads');
+  const drop = main.querySelector('#drop');
+  const input = main.querySelector('#files');
+  const add = (files) => [...files].forEach((f) => list.append(row(id, f, streams)));
+  input.addEventListener('change', () => {
+    add(input.files);
+    input.value = '';
+  });
+  drop.addEventListener('keydown', (e) => {
+    if (e.key === 'Enter' || e.key === ' ') {
+      e.preventDefault();
+      input.click();
+    }
+  });
+  drop.addEventListener('dragover', (e) => {
+    e.preventDefault();
+    drop.classList.add('over');
+  });
+  drop.addEventListener('dragleave', () => drop.classList.remove('over'));
+  drop.addEventListener('drop', (e) => {
+    e.preventDefault();
+    drop.classList.remove('over');
+    add(e.dataTransfer.files);
+  });
+}
+
+function row(sessionId, file, streams) {
+  const el = document.createElement('section');
+  el.className = 'panel upload';
+  const placement = guessPlacement(file.name);
+  el.innerHTML = `<h3>${esc(file.name)} <span class="meta">${num(file.size / 1024, 1)} KiB</span></h3>
+    <form class="inline">
+      <label>Placement <input name="placement" required list="placements" value="${esc(placement)}" placeholder="elbow"></label>
+      <label>Nominal rate (Hz) <input name="sample_rate_hz" type="number" min="1" max="100000" step="any" value="400" class="short"></label>
+      <label>Format <select name="format">${FORMATS.map((f) => `<option>${f}</option>`).join('')}</select></label>
+      <button type="submit">Preview</button>
+      <button type="button" class="commit" disabled>Commit</button>
+      <button type="button" class="secondary discard">Remove</button>
+    </form>
+    <datalist id="placements">${PLACEMENTS.map((p) => `<option value="${p}">`).join('')}</datalist>
+    <progress max="1" value="0" aria-label="Upload progress of ${esc(file.name)}"></progress>
+    <div class="summary" aria-live="polite"></div>`;
+  const form = el.querySelector('form');
+  const bar = el.querySelector('progress');
+  const out = el.querySelector('.summary');
+  const commit = el.querySelector('.commit');
+  let stream = null;
+  let created = false;
+
+  const ensureStream = async (v) => {
+    if (stream && stream.placement === v.placement) return stream;
+    const existing = streams.find((s) => s.placement === v.placement);
+    if (existing) {
+      stream = existing;
+      created = false;
+    } else {
+      stream = await api('POST', `/sessions/${sessionId}/streams`, { placement: v.placement, sample_rate_hz: Number(v.sample_rate_hz) });
+      streams.push(stream);
+      created = true;
+    }
+    return stream;
+  };
+
+  form.addEventListener('submit', async (e) => {
+    e.preventDefault();
+    commit.disabled = true;
+    const v = Object.fromEntries(new FormData(form));
+    try {
+      const s = await ensureStream(v);
+      bar.value = 0;
+      const summary = await upload(`/streams/${s.id}/samples${qs({ format: v.format, dry_run: 'true' })}`, file, (p) => (bar.value = p));
+      bar.value = 1;
+      out.innerHTML = render(summary, s, true);
+      commit.disabled = summary.accepted === 0;
+      if (!commit.disabled) commit.focus();
+    } catch (err) {
+      showError(out, err, form);
+    }
+  });
+  commit.addEventListener('click', async () => {
+    const v = Object.fromEntries(new FormData(form));
+    commit.disabled = true;
+    try {
+      const s = await ensureStream(v);
+      bar.value = 0;
+      const summary = await upload(`/streams/${s.id}/samples${qs({ format: v.format })}`, file, (p) => (bar.value = p));
+      bar.value = 1;
+      out.innerHTML = render(summary, s, false);
+      form.querySelectorAll('input,select,button').forEach((b) => (b.disabled = true));
+      el.classList.add('done');
+      const msg = document.getElementById('upload-msg');
+      showOk(msg, `${file.name}: ${summary.accepted} samples stored in stream #${s.id} (${s.placement}).`);
+      msg.insertAdjacentHTML('beforeend', ` <a href="#/sessions/${sessionId}">See the session</a>`);
+    } catch (err) {
+      commit.disabled = false;
+      showError(out, err, form);
+    }
+  });
+  el.querySelector('.discard').addEventListener('click', async () => {
+    if (stream && created && !el.classList.contains('done')) {
+      await api('DELETE', `/streams/${stream.id}`).catch(() => {});
+      streams.splice(streams.indexOf(stream), 1);
+    }
+    el.remove();
+  });
+  return el;
+}
+
+function render(s, stream, preview) {
+  const rejected = s.rejected ?? [];
+  return `<div class="${preview ? 'preview' : 'stored'}">
+    <p><strong>${preview ? 'Preview (nothing stored yet)' : 'Stored'}</strong> into stream #${stream.id} (${esc(stream.placement)}):
+      ${s.accepted} samples accepted of ${s.lines} lines, format <code>${esc(s.format ?? '?')}</code> (${esc(s.format_source)}),
+      ${num(s.sample_rate_hz, 1)} Hz, ${num(s.duration_s, 2)} s${s.jitter_s != null ? `, jitter ${num(s.jitter_s * 1e3, 3)} ms` : ''}.
+      ${s.rejected_count} rejected, ${s.skipped_count} empty skipped${s.duplicate_samples ? `, ${s.duplicate_samples} duplicate samples` : ''}.</p>
+    ${s.warnings?.length ? `<ul class="warnings">${s.warnings.map((w) => `<li>${esc(w.message ?? w.code ?? w)}</li>`).join('')}</ul>` : ''}
+    ${rejected.length ? `<details ${preview ? 'open' : ''}><summary>Rejected lines (${s.rejected_count}${s.rejected_count > rejected.length ? `, first ${rejected.length} listed` : ''})</summary>
+      <table class="rejected"><thead><tr><th>Line</th><th>Reason</th><th>Text</th></tr></thead><tbody>${
+        rejected.map((r) => `<tr><td>${r.line}</td><td><code>${esc(r.reason)}</code></td><td><code>${esc(r.text ?? '')}</code></td></tr>`).join('')
+      }</tbody></table></details>` : ''}
+  </div>`;
+}
