@@ -40,6 +40,12 @@ impl Application {
         let listener = TcpListener::bind(config.addr)
             .await
             .with_context(|| format!("binding {}", config.addr))?;
+        if !config.web_dir.join(crate::http::UPLOT_DIST).is_dir() {
+            tracing::warn!(
+                web_dir = %config.web_dir.display(),
+                "the web UI's chart library is missing: run scripts/setup-web (npm ci in web/)"
+            );
+        }
         let state = AppState::new(db, config);
         Ok(Self { listener, state })
     }

@@ -163,14 +163,20 @@ pub fn openapi_document() -> utoipa::openapi::OpenApi {
     api().1
 }
 
+/// Where uPlot's files are, relative to the web directory (served as `/vendor/uplot/`).
+pub const UPLOT_DIST: &str = "node_modules/uplot/dist";
+
 /// The whole application: API, docs, static UI and middleware.
 pub fn app(state: AppState) -> Router {
     let (api, doc) = api();
     let web = ServeDir::new(&state.config.web_dir).append_index_html_on_directories(true);
+    // The chart library, installed from npm by scripts/setup-web (web/package-lock.json).
+    let uplot = ServeDir::new(state.config.web_dir.join(UPLOT_DIST));
     let json_limit = state.config.max_json_bytes;
     Router::new()
         .merge(api)
         .merge(SwaggerUi::new("/api/docs").url("/api/v1/openapi.json", doc))
+        .nest_service("/vendor/uplot", uplot)
         .fallback_service(web)
         .layer(DefaultBodyLimit::max(json_limit))
         .layer(middleware::from_fn_with_state(state.clone(), count_requests))

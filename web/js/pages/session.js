@@ -203,7 +203,7 @@ async function bands(st, section) {
       height: 200,
       cursor: { drag: { x: false, y: false } },
       xAxis: {
-        splits: () => labels.map((_, i) => i).filter((i) => i % Math.ceil(labels.length / 12) === 0),
+        splits: () => labels.map((_, i) => i).filter((i) => i % Math.ceil(labels.length / 8) === 0),
         values: (u, splits) => splits.map((i) => fmtHz(labels[i])),
       },
     });
