@@ -22,13 +22,18 @@ export const MISSING =
   'Charts are unavailable: the uPlot library is not installed on the server. Run scripts/setup-web (npm ci in web/) and reload.';
 
 /** Tick labels of a log axis: plain numbers in 0.01–1000, else powers of ten. */
-const logTicks = (u, splits) =>
-  splits.map((v) => {
-    if (v == null) return '';
+const logTicks = (u, splits) => {
+  const decades = splits.filter((v) => v > 0 && Math.abs(Math.log10(v) - Math.round(Math.log10(v))) < 1e-9);
+  const every = decades.length > 8 ? 2 : 1;
+  const seen = new Set();
+  return splits.map((v) => {
+    if (!(v > 0)) return '';
     const e = Math.round(Math.log10(v));
-    if (Math.abs(v - 10 ** e) > 1e-9 * 10 ** e) return '';
-    return e >= -2 && e <= 3 ? String(+v.toPrecision(3)) : `1e${e}`;
+    if (Math.abs(Math.log10(v) - e) > 1e-9 || e % every !== 0 || seen.has(e)) return '';
+    seen.add(e);
+    return e >= -2 && e <= 3 ? String(10 ** e >= 1 ? 10 ** e : +(10 ** e).toPrecision(1)) : `1e${e}`;
   });
+};
 
 const COLORS = ['#1f6feb', '#d1242f', '#1a7f37', '#8250df', '#bf8700'];
 
