@@ -173,8 +173,8 @@ impl Psd {
 /// Cost: one complex FFT of `segment_len` per *pair* of segments (the two
 /// detrended, windowed segments as real and imaginary parts; `|A|² + |B|² =
 /// (|Z[k]|² + |Z[N−k]|²) / 2` separates their powers without a split pass) and no
-/// allocation per segment; 3.6 M samples (1 h at 1 kHz) take ≈ 20 ms in a
-/// release build.
+/// allocation per segment; 3.6 M samples (1 h at 1 kHz) take ≈ 20–25 ms of CPU
+/// in a release build (measured on the project's shared 2-core Xeon).
 ///
 /// # Errors
 /// - [`Error::InvalidParameter`] for `segment_len < 2` or `overlap_len ≥ segment_len`;
