@@ -87,6 +87,12 @@ impl PortStatus {
     /// Sets the server state, logging a change.
     pub fn set_link(&self, state: LinkState, why: &str) {
         let old = self.link.swap(state as u8, Ordering::Relaxed);
+        if state == LinkState::Connected {
+            self.last_error
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .clear();
+        }
         if !why.is_empty() {
             *self.last_error.lock().unwrap_or_else(|e| e.into_inner()) = why.to_string();
         }
