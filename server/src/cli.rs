@@ -85,6 +85,20 @@ pub struct ServeArgs {
     /// Concurrent CPU-heavy jobs (analyses, reports); default: the number of cores.
     #[arg(long, env = "VIBROLAB_CPU_WORKERS")]
     pub cpu_workers: Option<usize>,
+    /// How long a request waits for a database connection before it is answered 503, in
+    /// milliseconds (default: 3000 on PostgreSQL, 10000 on SQLite).
+    #[arg(long, env = "VIBROLAB_DB_ACQUIRE_TIMEOUT_MS")]
+    pub db_acquire_timeout_ms: Option<u64>,
+    /// Size limit of the SQLite database in 4 KiB pages (SQLite `max_page_count`); writes
+    /// past it are answered 507 storage_full.
+    #[arg(long, env = "VIBROLAB_SQLITE_MAX_PAGES")]
+    pub sqlite_max_pages: Option<u64>,
+    /// Seconds an upload body may send nothing before it is answered 408 and closed.
+    #[arg(long, env = "VIBROLAB_BODY_TIMEOUT_S", default_value_t = 30.0)]
+    pub body_timeout_s: f64,
+    /// Seconds a WebSocket ingest connection may stay silent before it is closed.
+    #[arg(long, env = "VIBROLAB_WS_IDLE_TIMEOUT_S", default_value_t = 60.0)]
+    pub ws_idle_timeout_s: f64,
 }
 
 /// `vibrolab user …`

@@ -38,6 +38,17 @@ async fn open(args: &DbArgs) -> anyhow::Result<Db> {
 }
 
 async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
+    let seconds = |name: &str, s: f64| {
+        if s.is_finite() && s > 0.0 && s < 1e6 {
+            Ok(std::time::Duration::from_secs_f64(s))
+        } else {
+            Err(anyhow::anyhow!(
+                "--{name} must be a positive number of seconds, not {s}"
+            ))
+        }
+    };
+    let body_timeout = seconds("body-timeout-s", args.body_timeout_s)?;
+    let ws_idle_timeout = seconds("ws-idle-timeout-s", args.ws_idle_timeout_s)?;
     let config = Config {
         addr: args.addr,
         database_url: args.db.database_url,
@@ -54,6 +65,14 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
                 .map(|n| n.get())
                 .unwrap_or(2)
         }),
+        db: db::DbOptions {
+            acquire_timeout: args
+                .db_acquire_timeout_ms
+                .map(std::time::Duration::from_millis),
+            sqlite_max_page_count: args.sqlite_max_pages,
+        },
+        body_timeout,
+        ws_idle_timeout,
     };
     tracing::info!(?config, "starting");
     let app = crate::startup::Application::build(config).await?;

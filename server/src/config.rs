@@ -3,6 +3,7 @@
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
+use std::time::Duration;
 
 /// Validated server configuration.
 #[derive(Clone)]
@@ -25,7 +26,18 @@ pub struct Config {
     pub max_json_bytes: usize,
     /// Concurrent CPU-heavy jobs (analyses, reports).
     pub cpu_workers: usize,
+    /// Database pool settings (connection wait, SQLite size limit).
+    pub db: crate::db::DbOptions,
+    /// An upload whose body sends nothing for this long is answered 408 and closed.
+    pub body_timeout: Duration,
+    /// A WebSocket ingest connection that sends nothing (or reads no ack) for this long is closed.
+    pub ws_idle_timeout: Duration,
 }
+
+/// Default [`Config::body_timeout`].
+pub const DEFAULT_BODY_TIMEOUT: Duration = Duration::from_secs(30);
+/// Default [`Config::ws_idle_timeout`].
+pub const DEFAULT_WS_IDLE_TIMEOUT: Duration = Duration::from_secs(60);
 
 impl std::fmt::Debug for Config {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -45,6 +57,9 @@ impl std::fmt::Debug for Config {
             .field("max_upload_bytes", &self.max_upload_bytes)
             .field("max_json_bytes", &self.max_json_bytes)
             .field("cpu_workers", &self.cpu_workers)
+            .field("db", &self.db)
+            .field("body_timeout", &self.body_timeout)
+            .field("ws_idle_timeout", &self.ws_idle_timeout)
             .finish()
     }
 }
@@ -76,6 +91,9 @@ impl Config {
             max_upload_bytes: 64 * 1024 * 1024,
             max_json_bytes: 1024 * 1024,
             cpu_workers: 2,
+            db: crate::db::DbOptions::default(),
+            body_timeout: DEFAULT_BODY_TIMEOUT,
+            ws_idle_timeout: DEFAULT_WS_IDLE_TIMEOUT,
         }
     }
 

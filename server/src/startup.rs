@@ -21,11 +21,12 @@ pub struct Application {
 impl Application {
     /// Connects to the configured database, migrates, bootstraps and binds.
     pub async fn build(config: Config) -> anyhow::Result<Self> {
-        let db = if config.database_url.is_some() {
-            Db::connect(&config.effective_database_url()).await?
-        } else {
-            Db::open_sqlite_in(&config.data_dir).await?
-        };
+        if config.database_url.is_none() {
+            std::fs::create_dir_all(&config.data_dir).with_context(|| {
+                format!("creating data directory {}", config.data_dir.display())
+            })?;
+        }
+        let db = Db::connect_with(&config.effective_database_url(), &config.db).await?;
         Self::build_with_db(config, db).await
     }
 

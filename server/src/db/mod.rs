@@ -83,29 +83,58 @@ macro_rules! in_transaction {
     };
 }
 
+/// Pool settings that a deployment may tune (`vibrolab serve` flags).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct DbOptions {
+    /// How long a request waits for a pooled connection before it is answered 503
+    /// (`None`: 3 s on PostgreSQL, 10 s on SQLite, whose single writer makes waits normal).
+    pub acquire_timeout: Option<Duration>,
+    /// SQLite `max_page_count`: a hard size limit of the database file, in pages of 4 KiB
+    /// (`None`: SQLite's own limit). Writes past it fail with "database or disk is full".
+    pub sqlite_max_page_count: Option<u64>,
+}
+
+/// Default wait for a PostgreSQL connection: short, so an unreachable database is
+/// reported (503) quickly rather than holding requests.
+pub const POSTGRES_ACQUIRE_TIMEOUT: Duration = Duration::from_secs(3);
+/// Default wait for a SQLite connection.
+pub const SQLITE_ACQUIRE_TIMEOUT: Duration = Duration::from_secs(10);
+/// PostgreSQL pool size.
+pub const POSTGRES_MAX_CONNECTIONS: u32 = 16;
+/// SQLite pool size.
+pub const SQLITE_MAX_CONNECTIONS: u32 = 8;
+
 impl Db {
     /// Connects to `url` (`sqlite://…` or `postgres://…`) and applies the migrations.
     pub async fn connect(url: &str) -> anyhow::Result<Self> {
+        Self::connect_with(url, &DbOptions::default()).await
+    }
+
+    /// As [`Db::connect`], with pool settings.
+    pub async fn connect_with(url: &str, options: &DbOptions) -> anyhow::Result<Self> {
         let db = if url.starts_with("postgres://") || url.starts_with("postgresql://") {
             let pool = PgPoolOptions::new()
-                .max_connections(16)
-                .acquire_timeout(Duration::from_secs(5))
+                .max_connections(POSTGRES_MAX_CONNECTIONS)
+                .acquire_timeout(options.acquire_timeout.unwrap_or(POSTGRES_ACQUIRE_TIMEOUT))
                 .connect(url)
                 .await
                 .context("connecting to PostgreSQL")?;
             Db::Postgres(pool)
         } else if url.starts_with("sqlite:") {
-            let options = SqliteConnectOptions::from_str(url)
+            let mut sqlite = SqliteConnectOptions::from_str(url)
                 .context("parsing the SQLite URL")?
                 .create_if_missing(true)
                 .journal_mode(SqliteJournalMode::Wal)
                 .synchronous(SqliteSynchronous::Normal)
                 .foreign_keys(true)
                 .busy_timeout(Duration::from_secs(10));
+            if let Some(pages) = options.sqlite_max_page_count {
+                sqlite = sqlite.pragma("max_page_count", pages.to_string());
+            }
             let pool = SqlitePoolOptions::new()
-                .max_connections(8)
-                .acquire_timeout(Duration::from_secs(10))
-                .connect_with(options)
+                .max_connections(SQLITE_MAX_CONNECTIONS)
+                .acquire_timeout(options.acquire_timeout.unwrap_or(SQLITE_ACQUIRE_TIMEOUT))
+                .connect_with(sqlite)
                 .await
                 .context("opening the SQLite database")?;
             Db::Sqlite(pool)

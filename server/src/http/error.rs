@@ -102,12 +102,13 @@ impl ApiError {
         )
     }
 
-    /// 503: a dependency (the database) is unavailable; retry later.
+    /// 503 `database_unavailable`: the database cannot be reached (or no connection was
+    /// free within the pool's acquire timeout); retry after `Retry-After` seconds.
     pub fn unavailable(cause: impl std::fmt::Display) -> Self {
         tracing::warn!(error = %cause, "service unavailable");
         let mut e = Self::new(
             StatusCode::SERVICE_UNAVAILABLE,
-            "unavailable",
+            "database_unavailable",
             "the database is unavailable; retry shortly",
         );
         e.retry_after_s = Some(2);
@@ -123,6 +124,18 @@ impl ApiError {
     /// The HTTP status.
     pub fn status(&self) -> StatusCode {
         self.status
+    }
+
+    /// 408: the client stopped sending the request body.
+    pub fn body_timeout(after: std::time::Duration) -> Self {
+        Self::new(
+            StatusCode::REQUEST_TIMEOUT,
+            "request_timeout",
+            format!(
+                "the request body sent nothing for {:.1} s; the upload was dropped and nothing was stored",
+                after.as_secs_f64()
+            ),
+        )
     }
 
     /// The stable code.
@@ -204,7 +217,16 @@ impl From<sqlx::Error> for ApiError {
     fn from(e: sqlx::Error) -> Self {
         match &e {
             sqlx::Error::RowNotFound => Self::not_found("resource"),
-            sqlx::Error::PoolTimedOut | sqlx::Error::PoolClosed | sqlx::Error::Io(_) => {
+            sqlx::Error::PoolTimedOut
+            | sqlx::Error::PoolClosed
+            | sqlx::Error::Io(_)
+            | sqlx::Error::WorkerCrashed => Self::unavailable(&e),
+            // PostgreSQL shutting down or the connection lost (SQLSTATE classes 08, 57P).
+            sqlx::Error::Database(db)
+                if db
+                    .code()
+                    .is_some_and(|c| c.starts_with("08") || c.starts_with("57P")) =>
+            {
                 Self::unavailable(&e)
             }
             sqlx::Error::Database(db) => {

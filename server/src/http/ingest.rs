@@ -3,7 +3,9 @@
 //! ignored, and the resume point told on every (re)connect. Protocol:
 //! `docs/ingest-protocol.md`.
 
-use axum::extract::ws::{Message, WebSocket, WebSocketUpgrade};
+use std::time::Duration;
+
+use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Path, State};
 use axum::response::Response;
 use serde::Deserialize;
@@ -82,11 +84,13 @@ async fn ingest(
         .on_upgrade(move |socket| session(socket, state, stream.id, stream.sample_rate_hz, format)))
 }
 
-async fn send(socket: &mut WebSocket, value: serde_json::Value) -> bool {
-    socket
-        .send(Message::Text(value.to_string().into()))
-        .await
-        .is_ok()
+/// Sends a JSON frame; false when the peer is gone or has not read for `within`
+/// (a client that stops reading acks must not hold the session forever).
+async fn send(socket: &mut WebSocket, within: Duration, value: serde_json::Value) -> bool {
+    matches!(
+        tokio::time::timeout(within, socket.send(Message::Text(value.to_string().into()))).await,
+        Ok(Ok(()))
+    )
 }
 
 async fn session(
@@ -96,11 +100,13 @@ async fn session(
     rate_hz: f64,
     format: FormatChoice,
 ) {
+    let idle = state.config.ws_idle_timeout;
     let mut next_seq = match samples_next_seq(&state, stream_id).await {
         Ok(n) => n,
         Err(e) => {
             let _ = send(
                 &mut socket,
+                idle,
                 json!({"type": "error", "code": "unavailable", "message": e, "retry_after_s": 2}),
             )
             .await;
@@ -108,10 +114,28 @@ async fn session(
         }
     };
     let hello = json!({"type": "hello", "stream_id": stream_id, "next_seq": next_seq, "sample_rate_hz": rate_hz, "max_batch_samples": MAX_BATCH_SAMPLES});
-    if !send(&mut socket, hello).await {
+    if !send(&mut socket, idle, hello).await {
         return;
     }
-    while let Some(Ok(message)) = socket.recv().await {
+    loop {
+        let message = match tokio::time::timeout(idle, socket.recv()).await {
+            Ok(Some(Ok(message))) => message,
+            Ok(_) => break,
+            Err(_) => {
+                tracing::info!(stream_id, "closing an idle ingest connection");
+                let message = format!(
+                    "nothing received for {:.1} s; reconnect to resume",
+                    idle.as_secs_f64()
+                );
+                let _ = send(&mut socket, idle, json!({"type": "error", "code": "idle_timeout", "message": message, "next_seq": next_seq})).await;
+                let close = Message::Close(Some(CloseFrame {
+                    code: 1001,
+                    reason: "idle timeout".into(),
+                }));
+                let _ = tokio::time::timeout(idle, socket.send(close)).await;
+                break;
+            }
+        };
         let decoded = match message {
             Message::Binary(bytes) => decode_binary_batch(&bytes),
             Message::Text(text) => decode_text(text.as_str(), rate_hz, format),
@@ -121,7 +145,7 @@ async fn session(
         let batch = match decoded {
             Ok(batch) => batch,
             Err(message) => {
-                if !send(&mut socket, json!({"type": "error", "code": "malformed_batch", "message": message, "next_seq": next_seq})).await {
+                if !send(&mut socket, idle, json!({"type": "error", "code": "malformed_batch", "message": message, "next_seq": next_seq})).await {
                     break;
                 }
                 continue;
@@ -153,16 +177,25 @@ async fn session(
                 Err(SampleError::Codec(e)) => {
                     json!({"type": "error", "code": "invalid_batch", "message": e.to_string(), "next_seq": next_seq})
                 }
+                Err(SampleError::Db(e)) if is_storage_full(&e) => {
+                    tracing::error!(error = %e, stream_id, "ingest batch not committed: storage full");
+                    json!({"type": "error", "code": "storage_full", "message": "the database is full; the batch was not stored", "next_seq": next_seq})
+                }
                 Err(SampleError::Db(e)) => {
                     tracing::warn!(error = %e, stream_id, "ingest batch not committed");
                     json!({"type": "error", "code": "unavailable", "message": "the batch was not committed; back off and resend", "retry_after_s": 2, "next_seq": next_seq})
                 }
             }
         };
-        if !send(&mut socket, reply).await {
+        if !send(&mut socket, idle, reply).await {
             break;
         }
     }
+}
+
+/// Whether the database refused a write for lack of space (SQLite `SQLITE_FULL`).
+fn is_storage_full(e: &sqlx::Error) -> bool {
+    matches!(e, sqlx::Error::Database(db) if db.message().contains("database or disk is full"))
 }
 
 async fn samples_next_seq(state: &AppState, stream_id: i64) -> Result<i64, String> {

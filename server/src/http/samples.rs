@@ -24,11 +24,29 @@ use crate::state::AppState;
 use crate::store::SampleBlock;
 use crate::telemetry::Metrics;
 
-/// Routes of this module (uploads have their own size limit, not the JSON one).
+/// Routes of this module (uploads have their own size limit, not the JSON one, and an
+/// idle timeout per body read: `Config::body_timeout`).
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(upload_samples, download_samples))
         .layer(DefaultBodyLimit::disable())
+}
+
+/// Waits for the next body chunk at most `idle`; a client that stalls mid-upload is
+/// answered 408 and its connection closed, nothing stored.
+async fn next_chunk<S, T, E>(stream: &mut S, idle: std::time::Duration) -> ApiResult<Option<T>>
+where
+    S: futures_util::Stream<Item = Result<T, E>> + Unpin,
+{
+    match tokio::time::timeout(idle, stream.next()).await {
+        Err(_) => Err(ApiError::body_timeout(idle)),
+        Ok(None) => Ok(None),
+        Ok(Some(Ok(chunk))) => Ok(Some(chunk)),
+        Ok(Some(Err(_))) => Err(ApiError::bad_request(
+            "upload_interrupted",
+            "the upload was interrupted",
+        )),
+    }
 }
 
 /// How to parse an upload.
@@ -147,8 +165,13 @@ impl UploadSummary {
 }
 
 /// Reads the body (raw, or the multipart field `file`) into the parser as it arrives,
-/// refusing more than `limit` bytes.
-async fn feed_body(request: Request, parser: &mut Parser, limit: usize) -> ApiResult<()> {
+/// refusing more than `limit` bytes and a body that sends nothing for `idle`.
+async fn feed_body(
+    request: Request,
+    parser: &mut Parser,
+    limit: usize,
+    idle: std::time::Duration,
+) -> ApiResult<()> {
     let too_large = || {
         ApiError::new(
             StatusCode::PAYLOAD_TOO_LARGE,
@@ -163,23 +186,26 @@ async fn feed_body(request: Request, parser: &mut Parser, limit: usize) -> ApiRe
         .is_some_and(|ct| ct.starts_with("multipart/form-data"));
     let mut received = 0usize;
     if is_multipart {
+        let malformed = |e: axum::extract::multipart::MultipartError| {
+            ApiError::bad_request("malformed_multipart", e.body_text())
+        };
         let mut multipart = Multipart::from_request(request, &())
             .await
             .map_err(|e| ApiError::bad_request("malformed_multipart", e.body_text()))?;
         let mut found = false;
-        while let Some(mut field) = multipart
-            .next_field()
+        while let Some(mut field) = tokio::time::timeout(idle, multipart.next_field())
             .await
-            .map_err(|e| ApiError::bad_request("malformed_multipart", e.body_text()))?
+            .map_err(|_| ApiError::body_timeout(idle))?
+            .map_err(malformed)?
         {
             if field.name() != Some("file") {
                 continue;
             }
             found = true;
-            while let Some(chunk) = field
-                .chunk()
+            while let Some(chunk) = tokio::time::timeout(idle, field.chunk())
                 .await
-                .map_err(|e| ApiError::bad_request("malformed_multipart", e.body_text()))?
+                .map_err(|_| ApiError::body_timeout(idle))?
+                .map_err(malformed)?
             {
                 received += chunk.len();
                 if received > limit {
@@ -196,10 +222,7 @@ async fn feed_body(request: Request, parser: &mut Parser, limit: usize) -> ApiRe
         }
     } else {
         let mut stream = request.into_body().into_data_stream();
-        while let Some(chunk) = stream.next().await {
-            let chunk = chunk.map_err(|_| {
-                ApiError::bad_request("upload_interrupted", "the upload was interrupted")
-            })?;
+        while let Some(chunk) = next_chunk(&mut stream, idle).await? {
             received += chunk.len();
             if received > limit {
                 return Err(too_large());
@@ -219,7 +242,8 @@ async fn feed_body(request: Request, parser: &mut Parser, limit: usize) -> ApiRe
     responses(
         (status = 200, body = UploadSummary, description = "Parsed; stored unless dry_run"),
         (status = 403, body = Problem), (status = 404, body = Problem), (status = 409, body = Problem),
-        (status = 413, body = Problem), (status = 422, body = Problem)))]
+        (status = 408, body = Problem), (status = 413, body = Problem), (status = 422, body = Problem),
+        (status = 503, body = Problem), (status = 507, body = Problem)))]
 async fn upload_samples(
     State(state): State<AppState>,
     principal: Principal,
@@ -242,7 +266,13 @@ async fn upload_samples(
         ..Default::default()
     };
     let mut parser = Parser::new(options);
-    feed_body(request, &mut parser, state.config.max_upload_bytes).await?;
+    feed_body(
+        request,
+        &mut parser,
+        state.config.max_upload_bytes,
+        state.config.body_timeout,
+    )
+    .await?;
     let capture = state.run_cpu(move || parser.finish()).await?;
     Metrics::add(&state.metrics.lines_rejected, capture.rejected_count);
     if q.dry_run || capture.accepted == 0 {
