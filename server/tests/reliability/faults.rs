@@ -361,14 +361,25 @@ async fn full_sqlite_database_is_507_and_nothing_half_stored() {
         .post(api.url(&format!("/api/v1/streams/{up_stream}/samples?format=csv")))
         .bearer_auth(&token)
         .body(
-            (0..20_000)
-                .map(|i| format!("{:.3},{},{},{}\n", i as f64 * DT, i % 17, i % 23, i % 29))
+            batch_counts(99, 0, 50_000)
+                .iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    let v = |k: usize| f64::from(c[k]) * QUANTUM;
+                    format!("{:.3},{:.5},{:.5},{:.5}\n", i as f64 * DT, v(0), v(1), v(2))
+                })
                 .fold(String::from("t_s,x_m_s2,y_m_s2,z_m_s2\n"), |a, l| a + &l),
         )
         .send()
         .await
         .expect("upload");
-    assert_eq!(r.status(), StatusCode::INSUFFICIENT_STORAGE);
+    let status = r.status();
+    if status != StatusCode::INSUFFICIENT_STORAGE {
+        panic!(
+            "upload into the full database: {status} {}",
+            r.text().await.unwrap_or_default()
+        );
+    }
     assert_eq!(
         r.headers()
             .get("content-type")

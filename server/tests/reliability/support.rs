@@ -205,10 +205,6 @@ impl Server {
             let _ = child.wait();
         }
     }
-
-    pub fn log_text(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
 }
 
 impl Drop for Server {
