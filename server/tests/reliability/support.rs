@@ -148,6 +148,8 @@ pub struct Server {
 
 impl Server {
     /// Starts the binary on the database `url` with extra environment, and waits until it listens.
+    // The child moves into the returned Server, whose kill (and Drop) waits for it.
+    #[allow(clippy::zombie_processes)]
     pub async fn start(url: &str, log_dir: &Path, env: &[(&str, &str)]) -> Server {
         let log = log_dir.join(unique("server") + ".log");
         let file = std::fs::File::create(&log).expect("log file");
@@ -170,7 +172,7 @@ impl Server {
         for (k, v) in env {
             command.env(k, v);
         }
-        let child = command.spawn().expect("spawn vibrolab serve");
+        let mut child = command.spawn().expect("spawn vibrolab serve");
         let deadline = Instant::now() + Duration::from_secs(60);
         loop {
             let text = std::fs::read_to_string(&log).unwrap_or_default();
@@ -183,10 +185,11 @@ impl Server {
                     log,
                 };
             }
-            assert!(
-                Instant::now() < deadline,
-                "the server did not start within 60 s; log:\n{text}"
-            );
+            if Instant::now() >= deadline {
+                let _ = child.kill();
+                let _ = child.wait();
+                panic!("the server did not start within 60 s; log:\n{text}");
+            }
             tokio::time::sleep(Duration::from_millis(50)).await;
         }
     }
