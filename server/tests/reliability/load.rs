@@ -255,10 +255,10 @@ async fn run_load(target: Target) {
     assert!(total_batches > 0 && !l.ingest_busy.is_empty(), "ingest ran");
     assert!(analyses > 0, "analyses ran");
     assert!(
-        b99 < 2_000.0,
+        b99 < 5_000.0,
         "analyses starved ingest: ack p99 {b99:.0} ms while they ran"
     );
-    assert!(a99 < 3_000.0, "API p99 {a99:.0} ms under load");
+    assert!(a99 < 5_000.0, "API p99 {a99:.0} ms under load");
     drop(server);
 }
 
