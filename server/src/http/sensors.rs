@@ -287,7 +287,13 @@ async fn calibrate_sensor(
         nominal_rate,
         ..Default::default()
     });
-    super::samples::feed_body(request, &mut parser, state.config.max_upload_bytes).await?;
+    super::samples::feed_body(
+        request,
+        &mut parser,
+        state.config.max_upload_bytes,
+        state.config.body_timeout,
+    )
+    .await?;
     let (capture, fitted) = state
         .run_cpu(move || {
             let capture = parser.finish();
