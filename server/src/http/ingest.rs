@@ -38,6 +38,7 @@ pub const MAX_FRAME_BYTES: usize = BINARY_HEADER_LEN + MAX_BATCH_SAMPLES * 12 + 
 
 /// Options of a text-frame connection.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct IngestQuery {
     /// Format of the lines in text frames (default `auto`).
@@ -55,11 +56,34 @@ struct TextBatch {
 }
 
 /// A decoded batch, ready to store.
-struct Batch {
-    seq: i64,
-    block: SampleBlock,
-    quantum_m_s2: f64,
-    rejected: Vec<serde_json::Value>,
+#[derive(Debug)]
+pub struct Batch {
+    /// Batch sequence number.
+    pub seq: i64,
+    /// The samples, on the session's clock.
+    pub block: SampleBlock,
+    /// Their quantum (m/s² per count).
+    pub quantum_m_s2: f64,
+    /// Lines of a text batch that are not samples, as `{line, reason}`.
+    pub rejected: Vec<serde_json::Value>,
+}
+
+/// The payload of a client's data frame.
+#[derive(Debug, Clone, Copy)]
+pub enum Frame<'a> {
+    /// A binary `VLB1` batch.
+    Binary(&'a [u8]),
+    /// A JSON text batch `{"seq", "t0_s", "lines"}`.
+    Text(&'a str),
+}
+
+/// Decodes one data frame as the ingest session does, before any storage: a pure
+/// function of the frame, the stream's nominal rate and the `?format=` of the URL.
+pub fn decode_frame(frame: Frame<'_>, rate_hz: f64, format: FormatChoice) -> Result<Batch, String> {
+    match frame {
+        Frame::Binary(bytes) => decode_binary(bytes).map(Batch::from),
+        Frame::Text(text) => decode_text(text, rate_hz, format),
+    }
 }
 
 /// Opens a WebSocket that writes batches of samples to the stream (see docs/ingest-protocol.md).
@@ -113,8 +137,8 @@ async fn session(
     }
     while let Some(Ok(message)) = socket.recv().await {
         let decoded = match message {
-            Message::Binary(bytes) => decode_binary_batch(&bytes),
-            Message::Text(text) => decode_text(text.as_str(), rate_hz, format),
+            Message::Binary(bytes) => decode_frame(Frame::Binary(&bytes), rate_hz, format),
+            Message::Text(text) => decode_frame(Frame::Text(text.as_str()), rate_hz, format),
             Message::Close(_) => break,
             Message::Ping(_) | Message::Pong(_) => continue,
         };
@@ -260,10 +284,6 @@ impl From<SampleBlockFrame> for Batch {
     }
 }
 
-fn decode_binary_batch(bytes: &[u8]) -> Result<Batch, String> {
-    decode_binary(bytes).map(Batch::from)
-}
-
 fn decode_text(text: &str, rate_hz: f64, format: FormatChoice) -> Result<Batch, String> {
     let batch: TextBatch = serde_json::from_str(text)
         .map_err(|e| format!("a text batch is {{\"seq\", \"t0_s\", \"lines\"}}: {e}"))?;
@@ -283,6 +303,12 @@ fn decode_text(text: &str, rate_hz: f64, format: FormatChoice) -> Result<Batch, 
         .iter()
         .map(|r| json!({"line": r.line, "reason": r.reason}))
         .collect();
+    if capture.samples.x_m_s2.len() > MAX_BATCH_SAMPLES {
+        return Err(format!(
+            "at most {MAX_BATCH_SAMPLES} samples per batch, got {}",
+            capture.samples.x_m_s2.len()
+        ));
+    }
     let quantum_m_s2 = capture.quantum_m_s2;
     let mut block = SampleBlock::from(capture.samples);
     for t in &mut block.t_s {
