@@ -160,6 +160,7 @@ impl Db {
 
 /// A page of a list: `limit` items from `offset`, and the `total` matching the filters.
 #[derive(Debug, Clone, Copy, serde::Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 pub struct Page {
     /// Maximum items to return (1–500, default 50).
     pub limit: Option<i64>,

@@ -85,6 +85,7 @@ fn to_value(v: impl Serialize) -> Result<Value, ApiError> {
 
 /// Exposure parameters.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct ExposureQuery {
     /// `hand-arm` (ISO 5349, default) or `whole-body` (ISO 2631-1).
@@ -144,6 +145,7 @@ async fn exposure_document(
 
 /// Spectrum parameters.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct SpectrumQuery {
     /// Welch segment length in samples (default 4096, or the record length if shorter).
@@ -199,6 +201,7 @@ async fn stream_spectrum(
 
 /// One-third-octave parameters.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct ThirdOctaveQuery {
     /// Lowest band centre (Hz, default 1).
@@ -235,6 +238,7 @@ async fn stream_third_octave(
 
 /// Which streams to relate.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct TransmissibilityQuery {
     /// Input stream (e.g. the drill handle).

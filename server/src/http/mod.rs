@@ -9,6 +9,7 @@ pub mod health;
 pub mod ingest;
 pub mod live;
 pub mod models;
+pub mod openapi;
 pub mod samples;
 pub mod sensors;
 pub mod sessions;
@@ -141,7 +142,7 @@ impl Modify for BearerAuth {
 
 /// The API routes and their OpenAPI document.
 pub fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
-    OpenApiRouter::with_openapi(ApiDoc::openapi())
+    let (router, doc) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .merge(auth::router())
         .merge(users::router())
         .merge(studies::router())
@@ -155,7 +156,8 @@ pub fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
         .merge(analyses::router())
         .merge(models::router())
         .merge(health::router())
-        .split_for_parts()
+        .split_for_parts();
+    (router, openapi::complete(doc))
 }
 
 /// The OpenAPI document, as served at `/api/v1/openapi.json` and checked in at `openapi/openapi.json`.
@@ -173,6 +175,7 @@ pub fn app(state: AppState) -> Router {
         .merge(SwaggerUi::new("/api/docs").url("/api/v1/openapi.json", doc))
         .fallback_service(web)
         .layer(DefaultBodyLimit::max(json_limit))
+        .layer(middleware::from_fn(problem_for_plain_rejections))
         .layer(middleware::from_fn_with_state(state.clone(), count_requests))
         .layer(SetResponseHeaderLayer::if_not_present(header::X_CONTENT_TYPE_OPTIONS, HeaderValue::from_static("nosniff")))
         .layer(SetResponseHeaderLayer::if_not_present(header::X_FRAME_OPTIONS, HeaderValue::from_static("DENY")))
@@ -202,4 +205,46 @@ async fn count_requests(State(state): State<AppState>, request: Request, next: N
         Metrics::add(&state.metrics.http_errors_5xx, 1);
     }
     response
+}
+
+/// Axum's own rejections (a path parameter that does not parse, a method not
+/// allowed, a failed WebSocket upgrade) are text/plain; under `/api/` they become
+/// problem+json like every other error, keeping their status and headers.
+async fn problem_for_plain_rejections(request: Request, next: Next) -> Response {
+    let api = request.uri().path().starts_with("/api/");
+    let response = next.run(request).await;
+    let status = response.status();
+    let plain = response
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .is_none_or(|ct| ct.as_bytes().starts_with(b"text/plain"));
+    if !api || !status.is_client_error() || !plain {
+        return response;
+    }
+    let (parts, body) = response.into_parts();
+    let text = axum::body::to_bytes(body, 64 * 1024)
+        .await
+        .map(|b| String::from_utf8_lossy(&b).trim().to_string())
+        .unwrap_or_default();
+    let detail = if text.is_empty() {
+        status.canonical_reason().unwrap_or("error").to_string()
+    } else {
+        text
+    };
+    let code = match status {
+        axum::http::StatusCode::NOT_FOUND => "not_found",
+        axum::http::StatusCode::METHOD_NOT_ALLOWED => "method_not_allowed",
+        _ => "bad_request",
+    };
+    let mut problem =
+        axum::response::IntoResponse::into_response(ApiError::new(status, code, detail));
+    for (name, value) in &parts.headers {
+        if name != header::CONTENT_TYPE && name != header::CONTENT_LENGTH {
+            problem
+                .headers_mut()
+                .entry(name)
+                .or_insert_with(|| value.clone());
+        }
+    }
+    problem
 }

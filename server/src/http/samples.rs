@@ -33,6 +33,7 @@ pub fn router() -> OpenApiRouter<AppState> {
 
 /// How to parse an upload.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct UploadQuery {
     /// `auto` (detect and report), or one of `adafruit_sensortest`, `sparkfun_example`,
@@ -294,6 +295,7 @@ pub enum SampleFormat {
 
 /// Which samples to download.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct SamplesQuery {
     /// From this time (s), inclusive.
@@ -323,7 +325,8 @@ pub struct SamplesJson {
 #[utoipa::path(get, path = "/api/v1/streams/{id}/samples", tag = "streams",
     params(("id" = i64, Path, description = "Stream id"), SamplesQuery),
     responses(
-        (status = 200, body = SamplesJson, description = "JSON, CSV (text/csv) or NPY (application/octet-stream)"),
+        (status = 200, description = "JSON, CSV (text/csv) or NPY (application/octet-stream)", content(
+            (SamplesJson = "application/json"), (String = "text/csv"), (Vec<u8> = "application/octet-stream"))),
         (status = 404, body = Problem), (status = 422, body = Problem)))]
 async fn download_samples(
     State(state): State<AppState>,

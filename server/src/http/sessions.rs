@@ -76,6 +76,7 @@ impl SessionInput {
 
 /// Filters of the session list.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct SessionQuery {
     /// Only this study.

@@ -131,6 +131,7 @@ impl SubjectInput {
 
 /// Filters of the subject list.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct SubjectQuery {
     /// Only this study.
