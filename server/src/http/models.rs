@@ -41,7 +41,7 @@ pub fn solve_document(spec: &ModelSpec) -> Result<Value, ApiError> {
 
 /// The model templates, each with its parameter schema (name, unit, default, description).
 #[utoipa::path(get, path = "/api/v1/models/templates", tag = "models",
-    responses((status = 200, description = "Templates and their parameters", body = Object), (status = 401, body = Problem)))]
+    responses((status = 200, description = "Templates and their parameters", body = Vec<Object>), (status = 401, body = Problem)))]
 async fn list_templates(_principal: Principal) -> ApiResult<Json<Value>> {
     Ok(Json(to_value(modal::templates::template_schemas())?))
 }

@@ -303,6 +303,7 @@ pub struct SamplesQuery {
     /// To this time (s), inclusive.
     pub to_s: Option<f64>,
     /// `json` (default), `csv` or `npy`.
+    #[param(value_type = Option<String>)]
     pub format: Option<SampleFormat>,
     /// Decimate to at most this many points (min and max per bucket, so peaks survive).
     pub max_points: Option<usize>,
