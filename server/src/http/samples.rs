@@ -51,6 +51,7 @@ where
 
 /// How to parse an upload.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct UploadQuery {
     /// `auto` (detect and report), or one of `adafruit_sensortest`, `sparkfun_example`,
@@ -326,6 +327,7 @@ pub enum SampleFormat {
 
 /// Which samples to download.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct SamplesQuery {
     /// From this time (s), inclusive.
@@ -333,6 +335,7 @@ pub struct SamplesQuery {
     /// To this time (s), inclusive.
     pub to_s: Option<f64>,
     /// `json` (default), `csv` or `npy`.
+    #[param(value_type = Option<String>)]
     pub format: Option<SampleFormat>,
     /// Decimate to at most this many points (min and max per bucket, so peaks survive).
     pub max_points: Option<usize>,
@@ -360,7 +363,8 @@ pub struct SamplesJson {
 #[utoipa::path(get, path = "/api/v1/streams/{id}/samples", tag = "streams",
     params(("id" = i64, Path, description = "Stream id"), SamplesQuery),
     responses(
-        (status = 200, body = SamplesJson, description = "JSON, CSV (text/csv) or NPY (application/octet-stream)"),
+        (status = 200, description = "JSON, CSV (text/csv) or NPY (application/octet-stream)", content(
+            (SamplesJson = "application/json"), (String = "text/csv"), (Vec<u8> = "application/octet-stream"))),
         (status = 404, body = Problem), (status = 422, body = Problem)))]
 async fn download_samples(
     State(state): State<AppState>,
