@@ -1,7 +1,7 @@
 //! Storing and reading a stream's samples: parsed captures in, encoded chunks
 //! to the database, windows (optionally decimated for plots) out.
 
-use crate::db::{self, Db, samples::StoredChunk};
+use crate::db::{self, Db, ingest_writer::IngestWriter, samples::StoredChunk};
 use crate::store::{self, SampleBlock, codec};
 
 impl From<crate::ingest::parse::Samples> for SampleBlock {
@@ -63,9 +63,12 @@ pub async fn append(
 }
 
 /// Appends a WebSocket ingest batch exactly once: the batch row and its chunks in one
-/// transaction. `Ok(false)` when batch `seq` was already committed (nothing stored).
+/// transaction (on SQLite shared with the batches of other streams waiting at the same
+/// moment, see [`crate::db::ingest_writer`]). Returns after the commit; `Ok(false)` when
+/// batch `seq` was already committed (nothing stored).
 pub async fn append_batch(
     db: &Db,
+    writer: &IngestWriter,
     stream_id: i64,
     seq: i64,
     block: &SampleBlock,
@@ -76,7 +79,9 @@ pub async fn append_batch(
     } else {
         encode(block, quantum_m_s2)?
     };
-    Ok(db::samples::append_batch(db, stream_id, seq, block.len() as i64, &chunks).await?)
+    Ok(writer
+        .append_batch(db, stream_id, seq, block.len() as i64, chunks)
+        .await?)
 }
 
 /// The stream's samples with `from_s ≤ t ≤ to_s` (unbounded ends when `None`).

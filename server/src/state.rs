@@ -24,6 +24,8 @@ pub struct AppState {
     pub dummy_hash: Arc<String>,
     /// Live fan-out of committed ingest batches to viewers.
     pub live: Arc<crate::live::LiveHub>,
+    /// Stores WebSocket ingest batches (grouped into shared transactions on SQLite).
+    pub ingest_writer: Arc<crate::db::ingest_writer::IngestWriter>,
 }
 
 impl AppState {
@@ -37,6 +39,7 @@ impl AppState {
             cpu: Arc::new(tokio::sync::Semaphore::new(permits)),
             login_limiter: Arc::new(crate::auth::LoginLimiter::default()),
             live: Arc::new(crate::live::LiveHub::default()),
+            ingest_writer: Arc::default(),
             dummy_hash: Arc::new(
                 crate::auth::hash_password(&crate::auth::generate_password()).unwrap_or_default(),
             ),

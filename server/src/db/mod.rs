@@ -8,6 +8,7 @@
 
 pub mod analyses;
 pub mod audit;
+pub mod ingest_writer;
 pub mod samples;
 pub mod sensors;
 pub mod sessions;

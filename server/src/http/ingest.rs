@@ -134,6 +134,7 @@ async fn session(
         } else {
             match samples::append_batch(
                 &state.db,
+                &state.ingest_writer,
                 stream_id,
                 batch.seq,
                 &batch.block,

@@ -455,10 +455,27 @@ pub fn encode_chunk(block: &SampleBlock, quantum_m_s2: f64) -> Result<Vec<u8>, C
 /// zstd at [`ZSTD_LEVEL`] with the longest minimum match (7 bytes): residual
 /// bytes are low-entropy noise in which short random repeats abound, and
 /// coding them as matches costs more than leaving them to the literal coder.
+///
+/// The compression context is made once per thread and reused (its parameters are
+/// sticky, so the output is the same as from a fresh one): making it costs more than
+/// compressing a 1000-sample chunk.
 fn compress(payload: &[u8]) -> std::io::Result<Vec<u8>> {
-    let mut compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL)?;
-    compressor.set_parameter(zstd::zstd_safe::CParameter::MinMatch(ZSTD_MIN_MATCH))?;
-    compressor.compress(payload)
+    thread_local! {
+        static COMPRESSOR: std::cell::RefCell<Option<zstd::bulk::Compressor<'static>>> =
+            const { std::cell::RefCell::new(None) };
+    }
+    COMPRESSOR.with(|cell| {
+        let mut cell = cell.borrow_mut();
+        let compressor = match &mut *cell {
+            Some(compressor) => compressor,
+            None => {
+                let mut compressor = zstd::bulk::Compressor::new(ZSTD_LEVEL)?;
+                compressor.set_parameter(zstd::zstd_safe::CParameter::MinMatch(ZSTD_MIN_MATCH))?;
+                cell.insert(compressor)
+            }
+        };
+        compressor.compress(payload)
+    })
 }
 
 /// Reads and checks the header and checksum of a chunk without decompressing it.
