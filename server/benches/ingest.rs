@@ -76,11 +76,12 @@ fn vibration_counts(stream: usize, first: usize, n: usize, noise: &mut Noise) ->
         .map(|i| {
             let t = i as f64 / RATE_HZ;
             let mut c = [0i32; 3];
-            for k in 0..3 {
+            for (k, count) in c.iter_mut().enumerate() {
                 let tone = amp[k] * (std::f64::consts::TAU * f[k] * t + k as f64).sin()
                     + 0.3 * amp[k] * (std::f64::consts::TAU * 7.3 * t).sin();
-                let v = offset[k] + tone + noise.gauss() * (0.75 + 0.35 * (k == 2) as u8 as f64);
-                c[k] = v.round().clamp(-4096.0, 4095.0) as i32;
+                let sigma = if k == 2 { 1.1 } else { 0.75 };
+                let v = offset[k] + tone + noise.gauss() * sigma;
+                *count = v.round().clamp(-4096.0, 4095.0) as i32;
             }
             c
         })
