@@ -232,7 +232,7 @@ impl Bench {
                 Db::open_sqlite_in(&data_dir).await.expect("open sqlite"),
                 None,
             ),
-            Backend::SqliteSyncFull => (sqlite_sync_full(&data_dir).await, None),
+            Backend::SqliteSyncNormal => (sqlite_sync_normal(&data_dir).await, None),
             Backend::Postgres(admin_url) => {
                 let admin = sqlx::PgPool::connect(admin_url)
                     .await
@@ -426,36 +426,25 @@ fn postgres_admin_url() -> Option<String> {
 
 /// Where the bench server stores its samples.
 enum Backend {
-    /// SQLite as the server opens it (`Db::open_sqlite_in`: WAL, `synchronous = NORMAL`).
+    /// SQLite as the server opens it by default (`Db::open_sqlite_in`: WAL,
+    /// `synchronous = FULL`: every commit synced, so an ack survives power loss).
     Sqlite,
-    /// The same with `synchronous = FULL`: the WAL is synced at every commit, so a commit
-    /// also survives power loss, not only a crash of the process.
-    SqliteSyncFull,
+    /// The same with `--sqlite-synchronous normal`: commits survive a crash of the process
+    /// but the last ones may be lost on power loss.
+    SqliteSyncNormal,
     /// A fresh database on the PostgreSQL server at this admin URL.
     Postgres(String),
 }
 
-/// SQLite opened as `Db::connect` does, but with `synchronous = FULL`.
-async fn sqlite_sync_full(dir: &std::path::Path) -> Db {
-    use sqlx::sqlite::{
-        SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, SqliteSynchronous,
-    };
+/// SQLite opened as `vibrolab serve --sqlite-synchronous normal` does.
+async fn sqlite_sync_normal(dir: &std::path::Path) -> Db {
     std::fs::create_dir_all(dir).expect("data dir");
-    let options = SqliteConnectOptions::new()
-        .filename(dir.join("vibrolab.db"))
-        .create_if_missing(true)
-        .journal_mode(SqliteJournalMode::Wal)
-        .synchronous(SqliteSynchronous::Full)
-        .foreign_keys(true)
-        .busy_timeout(Duration::from_secs(10));
-    let pool = SqlitePoolOptions::new()
-        .max_connections(8)
-        .connect_with(options)
-        .await
-        .expect("open sqlite");
-    let db = Db::Sqlite(pool);
-    db.migrate().await.expect("migrate");
-    db
+    let url = format!("sqlite://{}", dir.join("vibrolab.db").display());
+    let options = server::db::DbOptions {
+        sqlite_synchronous: server::db::SqliteDurability::Normal,
+        ..Default::default()
+    };
+    Db::connect_with(&url, &options).await.expect("open sqlite")
 }
 
 fn ingest(c: &mut Criterion) {
@@ -468,7 +457,7 @@ fn ingest(c: &mut Criterion) {
     let n = batch_samples();
     let mut backends = vec![
         ("sqlite", Backend::Sqlite),
-        ("sqlite_sync_full", Backend::SqliteSyncFull),
+        ("sqlite_sync_normal", Backend::SqliteSyncNormal),
     ];
     if let Some(url) = postgres_admin_url() {
         backends.push(("postgres", Backend::Postgres(url)));
@@ -480,7 +469,7 @@ fn ingest(c: &mut Criterion) {
             (Frames::Binary, 256),
             (Frames::Text, 1),
         ];
-        if matches!(backend, Backend::SqliteSyncFull) {
+        if matches!(backend, Backend::SqliteSyncNormal) {
             // Only the durability comparison: binary frames, many streams.
             cases = vec![(Frames::Binary, 16), (Frames::Binary, 256)];
         }

@@ -95,6 +95,10 @@ pub struct ServeArgs {
     /// past it are answered 507 storage_full.
     #[arg(long, env = "VIBROLAB_SQLITE_MAX_PAGES")]
     pub sqlite_max_pages: Option<u64>,
+    /// SQLite durability: `full` (every acknowledged write survives power loss) or
+    /// `normal` (survives a crash of the process; the last commits may be lost on power loss).
+    #[arg(long, env = "VIBROLAB_SQLITE_SYNCHRONOUS", default_value = "full")]
+    pub sqlite_synchronous: crate::db::SqliteDurability,
     /// Seconds an upload body may send nothing before it is answered 408 and closed.
     #[arg(long, env = "VIBROLAB_BODY_TIMEOUT_S", default_value_t = 30.0)]
     pub body_timeout_s: f64,

@@ -71,6 +71,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
                 .db_acquire_timeout_ms
                 .map(std::time::Duration::from_millis),
             sqlite_max_page_count: args.sqlite_max_pages,
+            sqlite_synchronous: args.sqlite_synchronous,
         },
         body_timeout,
         ws_idle_timeout,

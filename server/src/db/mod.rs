@@ -93,6 +93,33 @@ pub struct DbOptions {
     /// SQLite `max_page_count`: a hard size limit of the database file, in pages of 4 KiB
     /// (`None`: SQLite's own limit). Writes past it fail with "database or disk is full".
     pub sqlite_max_page_count: Option<u64>,
+    /// SQLite `synchronous` in WAL mode: when a commit (an ingest ack, an upload's 2xx)
+    /// reaches the disk.
+    pub sqlite_synchronous: SqliteDurability,
+}
+
+/// When a SQLite commit is synced to disk (`PRAGMA synchronous`, WAL mode).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum SqliteDurability {
+    /// `FULL`: the WAL is synced at every commit, so every acknowledged write survives
+    /// power loss and OS crashes as well as a crash of the process. The default.
+    #[default]
+    Full,
+    /// `NORMAL`: commits survive a crash of the process (they are in the OS page cache)
+    /// but the last ones may be lost on power loss; faster with few concurrent writers.
+    Normal,
+}
+
+impl std::str::FromStr for SqliteDurability {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "full" => Ok(Self::Full),
+            "normal" => Ok(Self::Normal),
+            other => Err(format!("expected full or normal, got {other:?}")),
+        }
+    }
 }
 
 /// Default wait for a PostgreSQL connection: short, so an unreachable database is
@@ -126,7 +153,10 @@ impl Db {
                 .context("parsing the SQLite URL")?
                 .create_if_missing(true)
                 .journal_mode(SqliteJournalMode::Wal)
-                .synchronous(SqliteSynchronous::Normal)
+                .synchronous(match options.sqlite_synchronous {
+                    SqliteDurability::Full => SqliteSynchronous::Full,
+                    SqliteDurability::Normal => SqliteSynchronous::Normal,
+                })
                 .foreign_keys(true)
                 .busy_timeout(Duration::from_secs(10));
             if let Some(pages) = options.sqlite_max_page_count {
