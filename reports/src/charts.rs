@@ -1,0 +1,322 @@
+//! Charts as SVG (plotters' SVG backend; text is left to the viewer's fonts, so no
+//! font files are read here): time history, running r.m.s., PSD and
+//! one-third-octave bands, each with axes, units and a legend.
+
+use plotters::prelude::*;
+
+use crate::ReportError;
+use crate::document::{BandSeries, SpectrumSeries, StreamSection, TriaxialSeries};
+
+/// Chart size in SVG user units (the page scales it to its width).
+const SIZE: (u32, u32) = (960, 340);
+
+const AXIS_COLOURS: [RGBColor; 3] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+];
+const GRID: RGBColor = RGBColor(0xe4, 0xe4, 0xe4);
+
+/// The four charts of a stream section, as SVG documents.
+#[derive(Debug, Clone)]
+pub struct StreamCharts {
+    /// Acceleration time history.
+    pub time_history: String,
+    /// Weighted running r.m.s.
+    pub running_rms: String,
+    /// Welch PSD.
+    pub spectrum: String,
+    /// One-third-octave bands.
+    pub bands: String,
+}
+
+/// The charts of one stream section, with text in `font` (a family name the
+/// renderer has: `"Libertinus Serif"` in the PDF, `"sans-serif"` in a browser).
+pub fn stream_charts(section: &StreamSection, font: &str) -> Result<StreamCharts, ReportError> {
+    let c = &section.charts;
+    Ok(StreamCharts {
+        time_history: triaxial_chart(
+            &c.time_history,
+            "Acceleration time history (unweighted)",
+            "Acceleration (m/s²)",
+            font,
+        )?,
+        running_rms: triaxial_chart(
+            &c.running_rms,
+            "Frequency-weighted running r.m.s. (1 s)",
+            "a_w running r.m.s. (m/s²)",
+            font,
+        )?,
+        spectrum: spectrum_chart(&c.spectrum, font)?,
+        bands: bands_chart(&c.bands, font)?,
+    })
+}
+
+fn chart_error(e: impl std::fmt::Display) -> ReportError {
+    ReportError::Chart(e.to_string())
+}
+
+/// Lowest and highest finite value of `values`, or `None`.
+fn extent<'a>(values: impl IntoIterator<Item = &'a f64>) -> Option<(f64, f64)> {
+    values
+        .into_iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .fold(None, |acc, v| match acc {
+            None => Some((v, v)),
+            Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+        })
+}
+
+/// An SVG that says there is nothing to draw.
+fn empty_chart(caption: &str, font: &str) -> Result<String, ReportError> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(chart_error)?;
+        root.draw(&Text::new(
+            format!("{caption}: no data"),
+            (40, (SIZE.1 / 2) as i32),
+            (font, 18).into_font(),
+        ))
+        .map_err(chart_error)?;
+        root.present().map_err(chart_error)?;
+    }
+    Ok(svg)
+}
+
+fn triaxial_chart(
+    s: &TriaxialSeries,
+    caption: &str,
+    y_desc: &str,
+    font: &str,
+) -> Result<String, ReportError> {
+    let axes = [&s.x_m_s2, &s.y_m_s2, &s.z_m_s2];
+    let (Some((t0, t1)), Some((lo, hi))) =
+        (extent(&s.t_s), extent(axes.iter().flat_map(|a| a.iter())))
+    else {
+        return empty_chart(caption, font);
+    };
+    let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
+    let pad = ((hi - lo) * 0.05).max(1e-6);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(chart_error)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(caption, (font, 20))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(70)
+            .build_cartesian_2d(t0..t1, (lo - pad)..(hi + pad))
+            .map_err(chart_error)?;
+        chart
+            .configure_mesh()
+            .x_desc("Time (s)")
+            .y_desc(y_desc)
+            .label_style((font, 14))
+            .axis_desc_style((font, 15))
+            .light_line_style(GRID)
+            .bold_line_style(GRID)
+            .draw()
+            .map_err(chart_error)?;
+        for ((name, values), colour) in ["x", "y", "z"].iter().zip(axes).zip(AXIS_COLOURS) {
+            let points = s.t_s.iter().copied().zip(values.iter().copied());
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(1)))
+                .map_err(chart_error)?
+                .label(*name)
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.4))
+            .label_font((font, 14))
+            .draw()
+            .map_err(chart_error)?;
+        root.present().map_err(chart_error)?;
+    }
+    Ok(svg)
+}
+
+fn spectrum_chart(s: &SpectrumSeries, font: &str) -> Result<String, ReportError> {
+    let caption = "Power spectral density (Welch, Hann)";
+    let axes = [&s.x_m2_s4_hz, &s.y_m2_s4_hz, &s.z_m2_s4_hz];
+    let positive = |v: &&f64| **v > 0.0;
+    let (Some((f0, f1)), Some((_, hi))) = (
+        extent(s.frequency_hz.iter().filter(positive)),
+        extent(axes.iter().flat_map(|a| a.iter()).filter(positive)),
+    ) else {
+        return empty_chart(caption, font);
+    };
+    let f1 = if f1 > f0 { f1 } else { f0 * 10.0 };
+    // Eight decades below the highest bin keep the noise floor readable.
+    let lo = hi * 1e-8;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(chart_error)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(caption, (font, 20))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(80)
+            .build_cartesian_2d((f0..f1).log_scale(), (lo..hi * 2.0).log_scale())
+            .map_err(chart_error)?;
+        chart
+            .configure_mesh()
+            .x_desc("Frequency (Hz)")
+            .y_desc("PSD ((m/s²)²/Hz)")
+            .y_label_formatter(&|v: &f64| format!("{v:.0e}"))
+            .label_style((font, 14))
+            .axis_desc_style((font, 15))
+            .light_line_style(GRID)
+            .bold_line_style(GRID)
+            .draw()
+            .map_err(chart_error)?;
+        for ((name, values), colour) in ["x", "y", "z"].iter().zip(axes).zip(AXIS_COLOURS) {
+            let points = s
+                .frequency_hz
+                .iter()
+                .copied()
+                .zip(values.iter().copied())
+                .filter(|(f, _)| *f > 0.0)
+                .map(|(f, p)| (f, p.max(lo)));
+            chart
+                .draw_series(LineSeries::new(points, colour.stroke_width(1)))
+                .map_err(chart_error)?
+                .label(*name)
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.4))
+            .label_font((font, 14))
+            .draw()
+            .map_err(chart_error)?;
+        root.present().map_err(chart_error)?;
+    }
+    Ok(svg)
+}
+
+fn bands_chart(s: &BandSeries, font: &str) -> Result<String, ReportError> {
+    let caption = "One-third-octave band r.m.s. (unweighted)";
+    let axes = [&s.x_m_s2, &s.y_m_s2, &s.z_m_s2];
+    let (Some((c0, c1)), Some((_, hi))) = (
+        extent(&s.centre_hz),
+        extent(axes.iter().flat_map(|a| a.iter())),
+    ) else {
+        return empty_chart(caption, font);
+    };
+    // A band spans fc·10^(∓1/20) (IEC 61260-1 base-10 one-third octaves).
+    let half = 10f64.powf(0.05);
+    let (f0, f1) = (c0 / half, c1 * half);
+    let hi = if hi > 0.0 { hi * 1.1 } else { 1.0 };
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(chart_error)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(caption, (font, 20))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(70)
+            .build_cartesian_2d((f0..f1).log_scale(), 0.0..hi)
+            .map_err(chart_error)?;
+        chart
+            .configure_mesh()
+            .x_desc("Band centre frequency (Hz)")
+            .y_desc("Band r.m.s. (m/s²)")
+            .label_style((font, 14))
+            .axis_desc_style((font, 15))
+            .light_line_style(GRID)
+            .bold_line_style(GRID)
+            .draw()
+            .map_err(chart_error)?;
+        for (i, (values, colour)) in axes.iter().zip(AXIS_COLOURS).enumerate() {
+            // Each band is split in three (x, y, z) on the logarithmic axis.
+            let bars = s.centre_hz.iter().zip(values.iter()).map(move |(fc, v)| {
+                let lower = fc / half * half.powf(2.0 * i as f64 / 3.0 + 0.05);
+                let upper = fc / half * half.powf(2.0 * (i + 1) as f64 / 3.0 - 0.05);
+                Rectangle::new([(lower, 0.0), (upper, *v)], colour.filled())
+            });
+            chart
+                .draw_series(bars)
+                .map_err(chart_error)?
+                .label(["x", "y", "z"][i])
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled())
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.4))
+            .label_font((font, 14))
+            .draw()
+            .map_err(chart_error)?;
+        root.present().map_err(chart_error)?;
+    }
+    Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn series() -> TriaxialSeries {
+        let t_s: Vec<f64> = (0..200).map(|i| i as f64 * 0.01).collect();
+        let wave = |f: f64| {
+            t_s.iter()
+                .map(|t| (2.0 * std::f64::consts::PI * f * t).sin())
+                .collect()
+        };
+        TriaxialSeries {
+            x_m_s2: wave(1.0),
+            y_m_s2: wave(2.0),
+            z_m_s2: wave(3.0),
+            t_s: t_s.clone(),
+        }
+    }
+
+    #[test]
+    fn a_time_history_is_an_svg_with_axis_titles_and_a_legend() {
+        let svg =
+            triaxial_chart(&series(), "History", "Acceleration (m/s²)", "sans-serif").unwrap();
+        assert!(svg.starts_with("<svg"), "{}", &svg[..40]);
+        assert!(svg.contains("Time (s)"));
+        assert!(svg.contains("Acceleration (m/s²)"));
+        assert!(
+            svg.matches("<polyline").count() >= 3,
+            "the three axes are drawn as lines"
+        );
+    }
+
+    #[test]
+    fn no_samples_give_a_chart_that_says_so() {
+        let svg = triaxial_chart(&TriaxialSeries::default(), "History", "a", "sans-serif").unwrap();
+        assert!(svg.contains("History: no data"));
+    }
+
+    #[test]
+    fn a_spectrum_with_zero_bins_still_draws_on_log_axes() {
+        let s = SpectrumSeries {
+            frequency_hz: vec![0.0, 1.0, 2.0, 4.0],
+            x_m2_s4_hz: vec![0.0, 1.0, 0.5, 0.0],
+            y_m2_s4_hz: vec![0.0, 0.1, 0.2, 0.3],
+            z_m2_s4_hz: vec![1.0, 2.0, 3.0, 4.0],
+        };
+        let svg = spectrum_chart(&s, "sans-serif").unwrap();
+        assert!(svg.contains("Frequency (Hz)"));
+        assert!(svg.contains("<polyline"));
+    }
+}
