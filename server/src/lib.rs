@@ -14,6 +14,7 @@ pub mod domain;
 pub mod http;
 pub mod ingest;
 pub mod live;
+pub mod report;
 pub mod samples;
 pub mod scenario;
 pub mod simulate;

@@ -35,7 +35,7 @@ pub fn router() -> OpenApiRouter<AppState> {
 }
 
 /// Loads a stream's samples and runs `compute` on them, or answers the stored result.
-async fn cached<F>(
+pub(crate) async fn cached<F>(
     state: &AppState,
     stream: &Stream,
     kind: &str,
@@ -79,7 +79,7 @@ where
     Ok(result)
 }
 
-fn to_value(v: impl Serialize) -> Result<Value, ApiError> {
+pub(crate) fn to_value(v: impl Serialize) -> Result<Value, ApiError> {
     serde_json::to_value(v).map_err(ApiError::internal)
 }
 
@@ -121,7 +121,7 @@ async fn stream_exposure(
 
 /// The stored or computed exposure document of a stream; clipping is checked against
 /// the range of the stream's sensor when one is registered.
-async fn exposure_document(
+pub(crate) async fn exposure_document(
     state: &AppState,
     stream: &Stream,
     kind: ExposureKind,
@@ -152,7 +152,7 @@ pub struct SpectrumQuery {
     pub peaks: Option<usize>,
 }
 
-fn segment_len(requested: Option<usize>, stream: &Stream) -> Result<usize, ApiError> {
+pub(crate) fn segment_len(requested: Option<usize>, stream: &Stream) -> Result<usize, ApiError> {
     let n = stream.sample_count.max(0) as usize;
     let len = match requested {
         Some(l) if !(16..=1 << 20).contains(&l) => {
@@ -349,21 +349,51 @@ async fn daily_exposure(
     principal: Principal,
     AppJson(req): AppJson<DailyRequest>,
 ) -> ApiResult<Json<Value>> {
-    if req.tasks.len() > 100 {
+    let tasks: Vec<Task> = resolve_tasks(&state, &principal, req.kind, req.tasks)
+        .await?
+        .into_iter()
+        .map(|(task, _)| task)
+        .collect();
+    let day = day_of(req.kind, &tasks)?;
+    Ok(Json(to_value(day)?))
+}
+
+/// The day of `tasks`, errors naming the API's fields.
+pub(crate) fn day_of(
+    kind: ExposureKind,
+    tasks: &[Task],
+) -> ApiResult<analysis::exposure::WorkdayExposure> {
+    analysis::exposure::daily_exposure(kind, tasks).map_err(|e| {
+        // The core names `tasks[i].a_m_s2`; the API field is `a_hv_m_s2`.
+        let field = e.field().replace(".a_m_s2", ".a_hv_m_s2");
+        ApiError::from(e).with_field(field)
+    })
+}
+
+/// The tasks of a day with their magnitudes: declared, or from the exposure document
+/// of a measured stream the principal may read (which is returned with the task).
+pub(crate) async fn resolve_tasks(
+    state: &AppState,
+    principal: &Principal,
+    kind: ExposureKind,
+    input: Vec<DailyTask>,
+) -> ApiResult<Vec<(Task, Option<Stream>)>> {
+    if input.len() > 100 {
         return Err(ApiError::validation("tasks", "at most 100 tasks"));
     }
-    let mut tasks = Vec::with_capacity(req.tasks.len());
-    for (i, t) in req.tasks.into_iter().enumerate() {
+    let mut tasks = Vec::with_capacity(input.len());
+    for (i, t) in input.into_iter().enumerate() {
+        let mut measured = None;
         let a = match (t.a_hv_m_s2, t.stream_id) {
             (Some(a), None) => a,
             (None, Some(stream_id)) => {
-                let stream = authorized_stream(&state, &principal, stream_id, Need::Read).await?;
+                let stream = authorized_stream(state, principal, stream_id, Need::Read).await?;
                 let hours = t
                     .duration_h
                     .clamp(1e-3, analysis::exposure::daily::MAX_EXPOSURE_H);
                 let doc =
-                    exposure_document(&state, &stream, req.kind, hours, RunningRms::Linear).await?;
-                match req.kind {
+                    exposure_document(state, &stream, kind, hours, RunningRms::Linear).await?;
+                let value = match kind {
                     ExposureKind::HandArm => doc["a_hv_m_s2"].as_f64(),
                     ExposureKind::WholeBody => {
                         let axes = &doc["axes"];
@@ -378,7 +408,9 @@ async fn daily_exposure(
                             .reduce(f64::max)
                     }
                 }
-                .ok_or_else(|| ApiError::internal("exposure document without a value"))?
+                .ok_or_else(|| ApiError::internal("exposure document without a value"))?;
+                measured = Some(stream);
+                value
             }
             _ => {
                 return Err(ApiError::validation(
@@ -387,16 +419,14 @@ async fn daily_exposure(
                 ));
             }
         };
-        tasks.push(Task {
-            name: t.name,
-            a_m_s2: a,
-            duration_h: t.duration_h,
-        });
+        tasks.push((
+            Task {
+                name: t.name,
+                a_m_s2: a,
+                duration_h: t.duration_h,
+            },
+            measured,
+        ));
     }
-    let day = analysis::exposure::daily_exposure(req.kind, &tasks).map_err(|e| {
-        // The core names `tasks[i].a_m_s2`; the API field is `a_hv_m_s2`.
-        let field = e.field().replace(".a_m_s2", ".a_hv_m_s2");
-        ApiError::from(e).with_field(field)
-    })?;
-    Ok(Json(to_value(day)?))
+    Ok(tasks)
 }

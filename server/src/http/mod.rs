@@ -9,6 +9,7 @@ pub mod health;
 pub mod ingest;
 pub mod live;
 pub mod models;
+pub mod reports;
 pub mod samples;
 pub mod sensors;
 pub mod sessions;
@@ -116,6 +117,7 @@ pub fn text_field(field: &str, value: &str, min: usize, max: usize) -> Result<St
         (name = "streams", description = "Streams of samples"),
         (name = "analyses", description = "Exposure, spectra, transmissibility"),
         (name = "models", description = "Biomechanical models"),
+        (name = "reports", description = "Exposure-assessment reports (PDF, HTML, JSON, CSV)"),
         (name = "system", description = "Health and metrics"),
     )
 )]
@@ -154,6 +156,7 @@ pub fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
         .merge(live::router())
         .merge(analyses::router())
         .merge(models::router())
+        .merge(reports::router())
         .merge(health::router())
         .split_for_parts()
 }

@@ -59,6 +59,15 @@ pub fn postgres_url() -> Option<String> {
 }
 
 impl TestApp {
+    /// `sqlite` or `postgres`, for naming artefacts.
+    pub fn backend_name(&self) -> &'static str {
+        if self.pg_database.is_some() {
+            "postgres"
+        } else {
+            "sqlite"
+        }
+    }
+
     /// Spawns a server on `backend`; None when PostgreSQL is not configured (reason printed).
     pub async fn spawn(backend: Backend) -> Option<Self> {
         Self::spawn_with(backend, |_| {}).await

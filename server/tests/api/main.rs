@@ -8,5 +8,6 @@ mod crud;
 mod helpers;
 mod ingest;
 mod openapi;
+mod reports;
 mod samples;
 mod validation;

@@ -1,0 +1,362 @@
+//! Exposure-assessment reports of a session and of a subject's working day, as
+//! JSON (the report document), PDF, self-contained HTML, or CSV of the per-axis
+//! results. The figures are the stored analyses the exposure endpoint serves.
+
+use analysis::exposure::{ExposureAssessment, ExposureKind, RunningRms};
+use axum::Json;
+use axum::extract::{Path, State};
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use serde_json::json;
+use utoipa::{IntoParams, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+use vibrolab_reports::ReportDocument;
+
+use super::analyses::{self as stored, DailyTask};
+use super::error::{ApiError, ApiResult, Problem};
+use super::extract::{AppJson, AppQuery};
+use super::samples::sample_error;
+use super::sessions::authorized_session;
+use super::subjects::authorized_subject;
+use crate::analyses;
+use crate::auth::Principal;
+use crate::auth::access::Need;
+use crate::db::{self, streams::Stream};
+use crate::report::{self, StreamInputs, TaskInput};
+use crate::samples;
+use crate::state::AppState;
+
+/// Routes of this module.
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(session_report))
+        .routes(routes!(daily_report))
+}
+
+/// How a report is answered.
+#[derive(Debug, Clone, Copy, Default, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ReportFormat {
+    /// PDF (application/pdf), the default.
+    #[default]
+    Pdf,
+    /// One self-contained HTML page (inline CSS and SVG charts, no external request).
+    Html,
+    /// The report document every other format prints.
+    Json,
+    /// The per-axis results table (text/csv, header row).
+    Csv,
+}
+
+/// Session report parameters.
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct SessionReportQuery {
+    /// `pdf` (default), `html`, `json` or `csv`.
+    #[param(value_type = Option<String>)]
+    pub format: Option<ReportFormat>,
+    /// `hand-arm` (default) or `whole-body`.
+    #[param(value_type = Option<String>)]
+    pub kind: Option<ExposureKind>,
+    /// Daily exposure time (h), default 8.
+    pub exposure_hours: Option<f64>,
+}
+
+/// Daily report parameters.
+#[derive(Debug, Deserialize, IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct DailyReportQuery {
+    /// `pdf` (default), `html`, `json` or `csv`.
+    #[param(value_type = Option<String>)]
+    pub format: Option<ReportFormat>,
+}
+
+/// A subject's working day: the body of `POST /exposure/daily` and the subject.
+#[derive(Debug, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct DailyReportRequest {
+    /// The subject whose day it is (the report prints its code only).
+    pub subject_id: i64,
+    /// `hand-arm` or `whole-body`.
+    #[schema(value_type = String)]
+    pub kind: ExposureKind,
+    /// The tasks, as for `POST /exposure/daily`.
+    pub tasks: Vec<DailyTask>,
+}
+
+/// A filename-safe version of a code.
+fn file_stem(s: &str) -> String {
+    let cleaned: String = s
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(40)
+        .collect();
+    if cleaned.is_empty() {
+        "subject".into()
+    } else {
+        cleaned
+    }
+}
+
+/// Answers the document in `format`; PDF and HTML are rendered on the CPU pool.
+async fn respond(
+    state: &AppState,
+    doc: ReportDocument,
+    format: ReportFormat,
+    stem: String,
+) -> ApiResult<Response> {
+    let disposition = |ext: &str, how: &str| format!("{how}; filename=\"{stem}.{ext}\"");
+    Ok(match format {
+        ReportFormat::Json => Json(doc).into_response(),
+        ReportFormat::Csv => (
+            [
+                (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
+                (
+                    header::CONTENT_DISPOSITION,
+                    disposition("csv", "attachment"),
+                ),
+            ],
+            vibrolab_reports::axes_csv(&doc),
+        )
+            .into_response(),
+        ReportFormat::Html => {
+            let page = state
+                .run_cpu(move || vibrolab_reports::html::render(&doc))
+                .await?
+                .map_err(ApiError::internal)?;
+            (
+                [
+                    (header::CONTENT_TYPE, "text/html; charset=utf-8".to_string()),
+                    (header::CONTENT_DISPOSITION, disposition("html", "inline")),
+                ],
+                page,
+            )
+                .into_response()
+        }
+        #[cfg(not(feature = "pdf"))]
+        ReportFormat::Pdf => {
+            return Err(ApiError::new(
+                StatusCode::NOT_IMPLEMENTED,
+                "pdf_unavailable",
+                "this server was built without PDF support (feature `pdf`); ask for format=html",
+            ));
+        }
+        #[cfg(feature = "pdf")]
+        ReportFormat::Pdf => {
+            let started = std::time::Instant::now();
+            let pdf = state
+                .run_cpu(move || vibrolab_reports::pdf::render(&doc))
+                .await?
+                .map_err(ApiError::internal)?;
+            tracing::info!(
+                pages = pdf.pages,
+                bytes = pdf.bytes.len(),
+                elapsed_ms = started.elapsed().as_millis() as u64,
+                "report rendered"
+            );
+            (
+                [
+                    (header::CONTENT_TYPE, "application/pdf".to_string()),
+                    (
+                        header::CONTENT_DISPOSITION,
+                        disposition("pdf", "attachment"),
+                    ),
+                ],
+                pdf.bytes,
+            )
+                .into_response()
+        }
+    })
+}
+
+/// A stored analysis that may not apply to a short stream: `None` on a validation error.
+fn optional(result: ApiResult<serde_json::Value>) -> ApiResult<Option<serde_json::Value>> {
+    match result {
+        Ok(v) => Ok(Some(v)),
+        Err(e) if e.status() == StatusCode::UNPROCESSABLE_ENTITY => Ok(None),
+        Err(e) => Err(e),
+    }
+}
+
+/// Everything a stream's section needs: the stored exposure document (the exposure
+/// endpoint's), the stored spectrum and bands (the endpoints' defaults), and charts.
+async fn stream_inputs(
+    state: &AppState,
+    stream: Stream,
+    kind: ExposureKind,
+    hours: f64,
+    running: RunningRms,
+) -> ApiResult<StreamInputs> {
+    let sensor = match stream.sensor_id {
+        Some(id) => db::sensors::get(&state.db, id).await?,
+        None => None,
+    };
+    let value = stored::exposure_document(state, &stream, kind, hours, running).await?;
+    let exposure: ExposureAssessment = serde_json::from_value(value).map_err(ApiError::internal)?;
+    let (spectrum, third_octave) = match stored::segment_len(None, &stream) {
+        Ok(len) => {
+            let peaks = 5usize;
+            let spectrum = stored::cached(
+                state,
+                &stream,
+                "spectrum",
+                json!({"segment_len": len, "peaks": peaks}),
+                move |r| stored::to_value(analyses::spectrum(&r, len, peaks)?),
+            )
+            .await;
+            let (min_hz, max_hz) = (1.0, 400.0);
+            let bands = stored::cached(
+                state,
+                &stream,
+                "third_octave",
+                json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
+                move |r| stored::to_value(analyses::third_octave(&r, len, min_hz, max_hz)?),
+            )
+            .await;
+            (optional(spectrum)?, optional(bands)?)
+        }
+        Err(_) => (None, None),
+    };
+    let chunks = db::samples::chunks(&state.db, stream.id, None, None).await?;
+    let input_hash = samples::input_hash(&chunks);
+    let block = samples::decode(&chunks).map_err(sample_error)?;
+    let rate = analyses::measured_rate_hz(&block, stream.sample_rate_hz);
+    let for_charts = exposure.clone();
+    let (time_history, running_rms) = state
+        .run_cpu(move || -> ApiResult<_> {
+            Ok((
+                report::time_history(&block)?,
+                report::running_rms(&block, rate, &for_charts)?,
+            ))
+        })
+        .await??;
+    Ok(StreamInputs {
+        stream,
+        sensor,
+        exposure,
+        spectrum,
+        third_octave,
+        time_history,
+        running_rms,
+        input_hash,
+    })
+}
+
+/// The exposure-assessment report of a session: subject code (no names), session and
+/// equipment, sensors and calibration status, method, per-axis table, a_hv, A(8),
+/// VDV and points against the Directive's action and limit values, times to reach
+/// them, charts (time history, running r.m.s., PSD, one-third-octave bands),
+/// warnings, and model against measurement. Every figure is the stored analysis the
+/// exposure endpoint serves with the same `kind` and `exposure_hours`.
+#[utoipa::path(get, path = "/api/v1/sessions/{id}/report", tag = "reports",
+    params(("id" = i64, Path, description = "Session id"), SessionReportQuery),
+    responses(
+        (status = 200, description = "PDF (application/pdf), HTML (text/html), the report document (JSON) or the per-axis CSV (text/csv)", body = Object),
+        (status = 404, body = Problem), (status = 422, body = Problem)))]
+async fn session_report(
+    State(state): State<AppState>,
+    principal: Principal,
+    Path(id): Path<i64>,
+    AppQuery(q): AppQuery<SessionReportQuery>,
+) -> ApiResult<Response> {
+    let session = authorized_session(&state, &principal, id, Need::Read).await?;
+    let kind = q.kind.unwrap_or(ExposureKind::HandArm);
+    let hours = q.exposure_hours.unwrap_or(8.0);
+    analysis::exposure::daily::check_exposure_hours("exposure_hours", hours)?;
+    let running = RunningRms::Linear;
+    let subject = db::subjects::get(&state.db, session.subject_id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("subject"))?;
+    let study = db::studies::get(&state.db, session.study_id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("study"))?;
+    let mut inputs = Vec::new();
+    for stream in db::streams::list_for_session(&state.db, id).await? {
+        if stream.sample_count > 0 {
+            inputs.push(stream_inputs(&state, stream, kind, hours, running).await?);
+        }
+    }
+    let doc = report::session_document(&session, &subject, &study, kind, hours, running, inputs);
+    let stem = format!(
+        "vibrolab-session-{}-{}-report",
+        session.id,
+        file_stem(&subject.code)
+    );
+    respond(&state, doc, q.format.unwrap_or_default(), stem).await
+}
+
+/// The daily-exposure report of a subject: the tasks of the day (declared values or
+/// measured streams, as `POST /exposure/daily`), each task's A_i(8) and points, and
+/// the day's A(8), points and status against the action and limit values.
+#[utoipa::path(post, path = "/api/v1/exposure/daily/report", tag = "reports",
+    params(DailyReportQuery), request_body = DailyReportRequest,
+    responses(
+        (status = 200, description = "PDF (application/pdf), HTML (text/html), the report document (JSON) or the task CSV (text/csv)", body = Object),
+        (status = 404, body = Problem), (status = 422, body = Problem)))]
+async fn daily_report(
+    State(state): State<AppState>,
+    principal: Principal,
+    AppQuery(q): AppQuery<DailyReportQuery>,
+    AppJson(req): AppJson<DailyReportRequest>,
+) -> ApiResult<Response> {
+    let subject = authorized_subject(&state, &principal, req.subject_id, Need::Read).await?;
+    let study = db::studies::get(&state.db, subject.study_id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("study"))?;
+    let request_json = serde_json::to_string(&json!({
+        "subject_id": req.subject_id,
+        "kind": req.kind,
+        "tasks": req.tasks.iter().map(|t| json!({"name": t.name, "a_hv_m_s2": t.a_hv_m_s2, "stream_id": t.stream_id, "duration_h": t.duration_h})).collect::<Vec<_>>(),
+    }))
+    .map_err(ApiError::internal)?;
+    let resolved = stored::resolve_tasks(&state, &principal, req.kind, req.tasks).await?;
+    let mut inputs = Vec::with_capacity(resolved.len());
+    let mut tasks = Vec::with_capacity(resolved.len());
+    for (task, stream) in resolved {
+        let input_hash = match &stream {
+            Some(s) => Some(samples::input_hash(
+                &db::samples::chunks(&state.db, s.id, None, None).await?,
+            )),
+            None => None,
+        };
+        inputs.push(TaskInput {
+            source: match &stream {
+                Some(s) => format!(
+                    "stream {} ({}, session {})",
+                    s.id, s.placement, s.session_id
+                ),
+                None => "declared".into(),
+            },
+            a_m_s2: task.a_m_s2,
+            duration_h: task.duration_h,
+            input_hash,
+        });
+        tasks.push(task);
+    }
+    let day = stored::day_of(req.kind, &tasks)?;
+    let doc = report::daily_document(&subject, &study, &day, &inputs, &request_json);
+    let stem = format!("vibrolab-daily-{}-report", file_stem(&subject.code));
+    let format = q.format.unwrap_or_default();
+    if matches!(format, ReportFormat::Csv) {
+        return Ok((
+            [
+                (header::CONTENT_TYPE, "text/csv; charset=utf-8".to_string()),
+                (
+                    header::CONTENT_DISPOSITION,
+                    format!("attachment; filename=\"{stem}.csv\""),
+                ),
+            ],
+            vibrolab_reports::tasks_csv(&doc),
+        )
+            .into_response());
+    }
+    respond(&state, doc, format, stem).await
+}

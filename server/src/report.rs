@@ -1,0 +1,528 @@
+//! Exposure-assessment reports: the [`ReportDocument`] assembled from stored
+//! results (the exposure documents the exposure endpoint serves, the stored
+//! spectra and bands) and the decimated samples; `vibrolab-reports` prints it as
+//! JSON, PDF, HTML or CSV. Figures are formatted once, here, so every format
+//! prints the same strings; nothing personal about the subject is included.
+
+use analysis::exposure::{
+    ExposureAssessment, ExposureKind, ExposureStatus, RunningRms, WorkdayExposure,
+};
+use analysis::units::SampleRate;
+use analysis::weighting::WeightingFilter;
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+use vibrolab_reports::document::{
+    AxisRow, BandSeries, ChartData, DailyRow, Figure, Limits, Method, ModelComparison, Notice,
+    ReportDocument, ReportKind, SensorInfo, SessionInfo, SpectrumSeries, Status, StreamSection,
+    SubjectInfo, Summary, TaskRow, TriaxialSeries,
+};
+
+use crate::analyses::SOFTWARE_VERSION;
+use crate::db::{
+    sensors::Sensor, sessions::Session, streams::Stream, studies::Study, subjects::Subject,
+};
+use crate::store::SampleBlock;
+
+/// Points kept in the time-history chart (minimum and maximum per bucket).
+pub const TIME_HISTORY_POINTS: usize = 2000;
+/// Points kept in the running r.m.s. chart (maximum per bucket, so MTVV shows).
+pub const RUNNING_RMS_POINTS: usize = 1000;
+
+/// What the report says when no model was run for its inputs.
+pub const NO_MODEL_RUN: &str = "no model run";
+
+/// Everything known about one stream for its report section.
+pub struct StreamInputs {
+    /// The stream.
+    pub stream: Stream,
+    /// Its sensor, when registered.
+    pub sensor: Option<Sensor>,
+    /// The exposure document (as the exposure endpoint serves it).
+    pub exposure: ExposureAssessment,
+    /// The stored spectrum document (`GET …/spectrum`), if the stream is long enough.
+    pub spectrum: Option<Value>,
+    /// The stored one-third-octave document (`GET …/third-octave`).
+    pub third_octave: Option<Value>,
+    /// Charts computed from the samples.
+    pub time_history: TriaxialSeries,
+    /// Weighted running r.m.s.
+    pub running_rms: TriaxialSeries,
+    /// SHA-256 of the stream's stored chunks.
+    pub input_hash: String,
+}
+
+fn status(s: ExposureStatus) -> Status {
+    match s {
+        ExposureStatus::BelowActionValue => Status::BelowActionValue,
+        ExposureStatus::AboveActionValue => Status::AboveActionValue,
+        ExposureStatus::AboveLimitValue => Status::AboveLimitValue,
+    }
+}
+
+fn ms2(v: f64) -> Figure {
+    Figure::new(v, "m/s²")
+}
+
+fn points(v: f64) -> Figure {
+    Figure::fixed(v, 0, "")
+}
+
+fn hours(v: Option<f64>) -> Figure {
+    Figure::optional(v, "h", "never")
+}
+
+fn snake(v: impl serde::Serialize) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// The Directive's action and limit values for `kind`.
+pub fn limits(kind: ExposureKind) -> Limits {
+    let (action, limit) = (kind.action_value_m_s2(), kind.limit_value_m_s2());
+    Limits {
+        action_value: ms2(action),
+        limit_value: ms2(limit),
+        // Points grow with A(8)²; 100 at the action value (HSE L140/L141).
+        limit_points: points(100.0 * (limit / action).powi(2)),
+        source: match kind {
+            ExposureKind::HandArm => "Directive 2002/44/EC art. 3(1): hand-arm daily exposure action value 2.5 m/s², limit value 5 m/s² A(8).",
+            ExposureKind::WholeBody => "Directive 2002/44/EC art. 3(2): whole-body daily exposure action value 0.5 m/s², limit value 1.15 m/s² A(8) (or VDV 9.1 and 21 m/s^1.75).",
+        }
+        .into(),
+    }
+}
+
+fn title(kind: ExposureKind, report: ReportKind) -> String {
+    let what = match kind {
+        ExposureKind::HandArm => "Hand-arm",
+        ExposureKind::WholeBody => "Whole-body",
+    };
+    match report {
+        ReportKind::Session => format!("{what} vibration exposure report"),
+        ReportKind::Daily => format!("{what} vibration daily exposure report"),
+    }
+}
+
+fn subject_info(subject: &Subject, study: &Study) -> SubjectInfo {
+    SubjectInfo {
+        id: subject.id,
+        code: subject.code.clone(),
+        study: study.name.clone(),
+    }
+}
+
+fn sensor_line(placement: &str, s: &Sensor) -> String {
+    format!("{placement}: {} {} (±{} g)", s.model, s.serial, s.range_g)
+}
+
+fn sensor_info(s: &Sensor) -> SensorInfo {
+    SensorInfo {
+        model: s.model.clone(),
+        serial: s.serial.clone(),
+        range: Figure::new(s.range_g, "g"),
+        calibration: match &s.calibration {
+            Some(c) => format!("calibrated {} ({})", c.date, c.method),
+            None => "not calibrated: nominal sensitivity used".into(),
+        },
+        calibrated: s.calibration.is_some(),
+    }
+}
+
+/// Keeps at most `max` points: the largest value of each bucket (and its time).
+fn bucket_max(t_s: &[f64], values: [&[f64]; 3], max: usize) -> TriaxialSeries {
+    let n = t_s.len();
+    let per = n.div_ceil(max.max(1)).max(1);
+    let mut out = TriaxialSeries::default();
+    for start in (0..n).step_by(per) {
+        let end = (start + per).min(n);
+        out.t_s.push(t_s[end - 1]);
+        let top = |v: &[f64]| v[start..end].iter().copied().fold(f64::MIN, f64::max);
+        out.x_m_s2.push(top(values[0]));
+        out.y_m_s2.push(top(values[1]));
+        out.z_m_s2.push(top(values[2]));
+    }
+    out
+}
+
+/// The decimated time history of a block.
+pub fn time_history(block: &SampleBlock) -> Result<TriaxialSeries, analysis::Error> {
+    let b = crate::samples::decimate(block, TIME_HISTORY_POINTS)?;
+    Ok(TriaxialSeries {
+        t_s: b.t_s,
+        x_m_s2: b.x_m_s2,
+        y_m_s2: b.y_m_s2,
+        z_m_s2: b.z_m_s2,
+    })
+}
+
+/// The frequency-weighted running r.m.s. of each axis (the exposure's weightings and
+/// integration time), each value at the end of its window, decimated by bucket maxima.
+pub fn running_rms(
+    block: &SampleBlock,
+    sample_rate_hz: f64,
+    exposure: &ExposureAssessment,
+) -> Result<TriaxialSeries, analysis::Error> {
+    let rate = SampleRate::new(sample_rate_hz)?;
+    let tau = exposure.method.integration_time_s;
+    let method = exposure.method.running_rms;
+    let mut axes = Vec::with_capacity(3);
+    for (samples, axis) in block.axes().into_iter().zip(exposure.axes.iter()) {
+        let weighted = WeightingFilter::new(axis.weighting, rate)?.apply(samples);
+        match analysis::exposure::metrics::running_rms(&weighted, rate, tau, method) {
+            Ok(r) => axes.push(r),
+            // Shorter than one window: no running r.m.s. (the exposure warns about it).
+            Err(analysis::Error::InsufficientData { .. }) => return Ok(TriaxialSeries::default()),
+            Err(e) => return Err(e),
+        }
+    }
+    let n = axes[0].len();
+    let skip = block.len() - n;
+    let t = &block.t_s[skip..];
+    Ok(bucket_max(
+        t,
+        [&axes[0], &axes[1], &axes[2]],
+        RUNNING_RMS_POINTS,
+    ))
+}
+
+fn spectrum_series(doc: &Value) -> SpectrumSeries {
+    let numbers = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .map(|a| a.iter().filter_map(Value::as_f64).collect())
+            .unwrap_or_default()
+    };
+    SpectrumSeries {
+        frequency_hz: numbers(&doc["x"]["frequency_hz"]),
+        x_m2_s4_hz: numbers(&doc["x"]["psd_m2_s4_hz"]),
+        y_m2_s4_hz: numbers(&doc["y"]["psd_m2_s4_hz"]),
+        z_m2_s4_hz: numbers(&doc["z"]["psd_m2_s4_hz"]),
+    }
+}
+
+fn band_series(doc: &Value) -> BandSeries {
+    let bands = |axis: &str| doc[axis]["bands"].as_array().cloned().unwrap_or_default();
+    let x = bands("x");
+    let rms = |list: Vec<Value>| {
+        list.iter()
+            .map(|b| b["band_rms_m_s2"].as_f64().unwrap_or(0.0))
+            .collect()
+    };
+    BandSeries {
+        centre_hz: x.iter().filter_map(|b| b["centre_hz"].as_f64()).collect(),
+        nominal_hz: x
+            .iter()
+            .filter_map(|b| b["nominal_hz"].as_f64())
+            .map(|f| format!("{f}"))
+            .collect(),
+        x_m_s2: rms(x),
+        y_m_s2: rms(bands("y")),
+        z_m_s2: rms(bands("z")),
+    }
+}
+
+fn notices(warnings: &[analysis::exposure::Warning]) -> Vec<Notice> {
+    warnings
+        .iter()
+        .map(|w| Notice {
+            code: snake(w.code),
+            message: w.message.clone(),
+        })
+        .collect()
+}
+
+/// One stream's section.
+pub fn stream_section(input: StreamInputs) -> StreamSection {
+    let e = &input.exposure;
+    let axes = [("x", &e.axes.x), ("y", &e.axes.y), ("z", &e.axes.z)]
+        .into_iter()
+        .map(|(name, a)| AxisRow {
+            axis: name.into(),
+            weighting: a.weighting.name().into(),
+            k: Figure::new(a.k, ""),
+            rms: ms2(a.rms_m_s2),
+            weighted_rms: ms2(a.weighted_rms_m_s2),
+            weighted_peak: ms2(a.weighted_peak_m_s2),
+            crest_factor: Figure::optional(a.crest_factor, "", "-"),
+            vdv: Figure::new(a.vdv_m_s1_75, "m/s^1.75"),
+            mtvv: Figure::optional(a.mtvv_m_s2, "m/s²", "-"),
+        })
+        .collect();
+    let d = &e.daily;
+    StreamSection {
+        id: input.stream.id,
+        placement: input.stream.placement.clone(),
+        sensor: input.sensor.as_ref().map(sensor_info),
+        method: Method {
+            weighting: e
+                .axes
+                .iter()
+                .map(|a| a.weighting.name())
+                .collect::<Vec<_>>()
+                .join(", "),
+            weighting_filter: e.method.weighting_filter.clone(),
+            running_rms: format!(
+                "{}, τ = {} s",
+                snake(e.method.running_rms),
+                e.method.integration_time_s
+            ),
+            sample_rate: Figure::new(e.sample_rate_hz, "Hz"),
+            duration: Figure::new(e.duration_s, "s"),
+            samples: Figure::fixed(e.samples as f64, 0, ""),
+            software_version: e.method.software_version.clone(),
+        },
+        axes,
+        a_hv: e.a_hv_m_s2.map(ms2),
+        daily: DailyRow {
+            exposure_h: Figure::new(d.exposure_h, "h"),
+            a8: ms2(d.a8_m_s2),
+            points: points(d.points),
+            status: status(d.status),
+            vdv: d.vdv_m_s1_75.map(|v| Figure::new(v, "m/s^1.75")),
+            time_to_action_value: hours(d.time_to_action_value_h),
+            time_to_limit_value: hours(d.time_to_limit_value_h),
+        },
+        warnings: notices(&e.warnings),
+        charts: ChartData {
+            time_history: input.time_history,
+            running_rms: input.running_rms,
+            spectrum: input
+                .spectrum
+                .as_ref()
+                .map(spectrum_series)
+                .unwrap_or_default(),
+            bands: input
+                .third_octave
+                .as_ref()
+                .map(band_series)
+                .unwrap_or_default(),
+        },
+    }
+}
+
+/// SHA-256 over the request (`what`) and the inputs' hashes, hex.
+pub fn combined_hash(what: &str, inputs: &[&str]) -> String {
+    let mut h = Sha256::new();
+    h.update(what.as_bytes());
+    for i in inputs {
+        h.update([0u8]);
+        h.update(i.as_bytes());
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn all_warnings(sections: &[StreamSection]) -> Vec<Notice> {
+    let mut out: Vec<Notice> = Vec::new();
+    for s in sections {
+        for w in &s.warnings {
+            let tagged = Notice {
+                code: w.code.clone(),
+                message: format!("stream {} ({}): {}", s.id, s.placement, w.message),
+            };
+            out.push(tagged);
+        }
+    }
+    out
+}
+
+fn now() -> String {
+    chrono::Utc::now().to_rfc3339_opts(chrono::SecondsFormat::Secs, true)
+}
+
+/// The session report: one section per analysed stream; the headline is the
+/// stream with the highest A(8).
+pub fn session_document(
+    session: &Session,
+    subject: &Subject,
+    study: &Study,
+    kind: ExposureKind,
+    exposure_hours: f64,
+    running: RunningRms,
+    inputs: Vec<StreamInputs>,
+) -> ReportDocument {
+    let equipment = inputs
+        .iter()
+        .filter_map(|i| {
+            i.sensor
+                .as_ref()
+                .map(|s| sensor_line(&i.stream.placement, s))
+        })
+        .collect();
+    let hashes: Vec<String> = inputs.iter().map(|i| i.input_hash.clone()).collect();
+    let headline = inputs
+        .iter()
+        .max_by(|a, b| a.exposure.daily.a8_m_s2.total_cmp(&b.exposure.daily.a8_m_s2))
+        .map(|i| {
+            let d = &i.exposure.daily;
+            Summary {
+                basis: format!(
+                    "Highest A(8) of the session's {} analysed stream(s): stream {} ({}), {} h of exposure a day.",
+                    inputs.len(),
+                    i.stream.id,
+                    i.stream.placement,
+                    Figure::new(d.exposure_h, "h").text
+                ),
+                exposure_h: Figure::new(d.exposure_h, "h"),
+                a8: ms2(d.a8_m_s2),
+                points: points(d.points),
+                status: status(d.status),
+                status_label: status(d.status).label().into(),
+                a_hv: i.exposure.a_hv_m_s2.map(ms2),
+                vdv: d.vdv_m_s1_75.map(|v| Figure::new(v, "m/s^1.75")),
+                time_to_action_value: hours(d.time_to_action_value_h),
+                time_to_limit_value: hours(d.time_to_limit_value_h),
+            }
+        });
+    let summary = headline.unwrap_or_else(|| Summary {
+        basis: "No stream of this session holds samples: nothing to assess.".into(),
+        exposure_h: Figure::new(exposure_hours, "h"),
+        a8: Figure::optional(None, "m/s²", "-"),
+        points: Figure::optional(None, "", "-"),
+        status: Status::BelowActionValue,
+        status_label: "Not assessed".into(),
+        a_hv: None,
+        vdv: None,
+        time_to_action_value: Figure::optional(None, "h", "-"),
+        time_to_limit_value: Figure::optional(None, "h", "-"),
+    });
+    let streams: Vec<StreamSection> = inputs.into_iter().map(stream_section).collect();
+    let request = format!(
+        "session {} {} {} h {}",
+        session.id,
+        kind.name(),
+        exposure_hours,
+        snake(running)
+    );
+    ReportDocument {
+        report: ReportKind::Session,
+        title: title(kind, ReportKind::Session),
+        generated_at: now(),
+        software_version: SOFTWARE_VERSION.into(),
+        input_hash: combined_hash(
+            &request,
+            &hashes.iter().map(String::as_str).collect::<Vec<_>>(),
+        ),
+        subject: subject_info(subject, study),
+        session: Some(SessionInfo {
+            id: session.id,
+            activity: session.activity.clone(),
+            condition: session.condition.clone(),
+            posture: session.posture.clone(),
+            location: session.location.clone(),
+            started_at: session
+                .started_at
+                .map(|t| t.to_rfc3339_opts(chrono::SecondsFormat::Secs, true)),
+            equipment,
+        }),
+        exposure_kind: kind.name().into(),
+        limits: limits(kind),
+        summary,
+        tasks: vec![],
+        warnings: all_warnings(&streams),
+        streams,
+        model: ModelComparison {
+            available: false,
+            note: NO_MODEL_RUN.into(),
+            rows: vec![],
+        },
+    }
+}
+
+/// Where a task's value came from and the task as the day builder read it.
+pub struct TaskInput {
+    /// `declared`, or the measured stream.
+    pub source: String,
+    /// Magnitude used (a_hv, or k-weighted a_w of the highest axis).
+    pub a_m_s2: f64,
+    /// Duration (h).
+    pub duration_h: f64,
+    /// Hash of the stream's chunks for a measured task.
+    pub input_hash: Option<String>,
+}
+
+/// The daily report of a subject: the tasks of the day and their sum. The time to
+/// reach a value assumes the same mix of tasks: A(8) ∝ √T, so T_v = T · (v / A(8))².
+pub fn daily_document(
+    subject: &Subject,
+    study: &Study,
+    day: &WorkdayExposure,
+    tasks: &[TaskInput],
+    request_json: &str,
+) -> ReportDocument {
+    let kind = day.kind;
+    let reach =
+        |level: f64| (day.a8_m_s2 > 0.0).then(|| day.exposure_h * (level / day.a8_m_s2).powi(2));
+    let rows = day
+        .partials
+        .iter()
+        .zip(tasks)
+        .map(|(p, t)| TaskRow {
+            name: p.name.clone(),
+            source: t.source.clone(),
+            a: ms2(t.a_m_s2),
+            duration_h: Figure::new(t.duration_h, "h"),
+            a8: ms2(p.a8_m_s2),
+            points: points(p.points),
+        })
+        .collect();
+    let hashes: Vec<&str> = tasks
+        .iter()
+        .filter_map(|t| t.input_hash.as_deref())
+        .collect();
+    ReportDocument {
+        report: ReportKind::Daily,
+        title: title(kind, ReportKind::Daily),
+        generated_at: now(),
+        software_version: SOFTWARE_VERSION.into(),
+        input_hash: combined_hash(request_json, &hashes),
+        subject: subject_info(subject, study),
+        session: None,
+        exposure_kind: kind.name().into(),
+        limits: limits(kind),
+        summary: Summary {
+            basis: format!(
+                "The working day of {} task(s), A(8) = √(Σ A_i(8)²) (ISO 5349-1 Annex A); times to reach assume the same mix of tasks.",
+                tasks.len()
+            ),
+            exposure_h: Figure::new(day.exposure_h, "h"),
+            a8: ms2(day.a8_m_s2),
+            points: points(day.points),
+            status: status(day.status),
+            status_label: status(day.status).label().into(),
+            a_hv: None,
+            vdv: None,
+            time_to_action_value: hours(reach(kind.action_value_m_s2())),
+            time_to_limit_value: hours(reach(kind.limit_value_m_s2())),
+        },
+        tasks: rows,
+        streams: vec![],
+        model: ModelComparison {
+            available: false,
+            note: NO_MODEL_RUN.into(),
+            rows: vec![],
+        },
+        warnings: vec![],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn limit_points_follow_the_square_of_the_ratio() {
+        // (5 / 2.5)² · 100 = 400; (1.15 / 0.5)² · 100 = 529 (HSE L140, L141).
+        assert_eq!(limits(ExposureKind::HandArm).limit_points.text, "400");
+        assert_eq!(limits(ExposureKind::WholeBody).limit_points.text, "529");
+    }
+
+    #[test]
+    fn bucket_maxima_keep_the_peak() {
+        let t: Vec<f64> = (0..10).map(f64::from).collect();
+        let v = [0.0, 1.0, 9.0, 1.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0];
+        let s = bucket_max(&t, [&v, &v, &v], 3);
+        assert_eq!(s.x_m_s2, vec![9.0, 2.0, 0.0]);
+        assert_eq!(s.t_s, vec![3.0, 7.0, 9.0]);
+    }
+}
