@@ -10,5 +10,6 @@ mod helpers;
 mod ingest;
 mod openapi;
 mod replicas;
+mod reports;
 mod samples;
 mod validation;
