@@ -9,7 +9,7 @@
 // upload two captures by drag and drop (preview with rejected lines, then commit); see
 // the exposure card and charts; open the live view while `vibrolab simulate` streams
 // through the WebSocket ingest; models, daily exposure, sensors, tokens; download the
-// PDF report (behind VIBROLAB_BROWSER_REPORTS=1 until the reports branch is merged).
+// PDF report.
 // Any console error or page error fails the run. Screenshots of each page go to
 // $VIBROLAB_ARTIFACTS (default target/browser-artifacts).
 
@@ -26,8 +26,6 @@ const BIN = process.env.VIBROLAB_BIN;
 const FIXTURES = process.env.VIBROLAB_FIXTURES;
 const ARTIFACTS = process.env.VIBROLAB_ARTIFACTS ?? 'target/browser-artifacts';
 const CHROMIUM = process.env.VIBROLAB_CHROMIUM ?? '/usr/bin/chromium';
-// The PDF report route comes from the reports branch; the coordinator sets this at merge.
-const REPORTS = process.env.VIBROLAB_BROWSER_REPORTS === '1';
 
 if (!PASSWORD || !BIN || !FIXTURES) {
   console.error('ui.test.mjs needs VIBROLAB_ADMIN_PASSWORD, VIBROLAB_BIN and VIBROLAB_FIXTURES');
@@ -396,10 +394,6 @@ await step('API tokens: create (secret shown once) and revoke', async () => {
 });
 
 await step('PDF report download', async () => {
-  if (!REPORTS) {
-    console.log('     SKIPPED: report step (reports branch not merged; set VIBROLAB_BROWSER_REPORTS=1)');
-    return;
-  }
   await go(`#/sessions/${sessionId}`);
   const [download] = await Promise.all([page.waitForEvent('download'), page.locator('#report-pdf').click()]);
   const file = join(ARTIFACTS, `session-${sessionId}.pdf`);
