@@ -52,6 +52,7 @@ pub enum ReportFormat {
 
 /// Session report parameters.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct SessionReportQuery {
     /// `pdf` (default), `html`, `json` or `csv`.
@@ -66,6 +67,7 @@ pub struct SessionReportQuery {
 
 /// Daily report parameters.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct DailyReportQuery {
     /// `pdf` (default), `html`, `json` or `csv`.

@@ -218,6 +218,7 @@ async fn delete_sensor(
 
 /// How to read a tumble capture.
 #[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct CalibrationQuery {
     /// `auto` (default) or a format name, as for uploads.

@@ -42,3 +42,26 @@ fn every_operation_documents_its_errors() {
         "operations without documented errors: {missing:?}"
     );
 }
+
+#[test]
+fn path_parameters_are_in_the_path_and_the_rest_in_the_query() {
+    let doc: serde_json::Value =
+        serde_json::from_str(&server::http::openapi_document().to_json().expect("json"))
+            .expect("parse");
+    let mut misplaced = Vec::new();
+    for (path, item) in doc["paths"].as_object().expect("paths") {
+        for (method, op) in item.as_object().expect("item") {
+            for param in op["parameters"].as_array().into_iter().flatten() {
+                let name = param["name"].as_str().unwrap_or_default();
+                let in_template = path.contains(&format!("{{{name}}}"));
+                if (param["in"] == "path") != in_template {
+                    misplaced.push(format!("{method} {path}: {name} in {}", param["in"]));
+                }
+            }
+        }
+    }
+    assert!(
+        misplaced.is_empty(),
+        "parameters declared in the wrong place (add #[into_params(parameter_in = Query)]): {misplaced:?}"
+    );
+}
