@@ -7,18 +7,18 @@
 //
 // Journeys: sign in; create a study, a subject (anthropometry, consent) and a session;
 // upload two captures by drag and drop (preview with rejected lines, then commit); see
-// the exposure card and charts; open the live view while `vibrolab simulate` streams
-// through the WebSocket ingest; models, daily exposure, sensors, tokens; download the
+// the exposure card and charts; open the live view while a virtual Arduino
+// (`vibrolab simulate` on a socat pty) streams through `vibrolab gateway`; models, daily exposure, sensors, tokens; download the
 // PDF report.
 // Any console error or page error fails the run. Screenshots of each page go to
 // $VIBROLAB_ARTIFACTS (default target/browser-artifacts).
 
 import { spawn } from 'node:child_process';
-import { mkdirSync, readFileSync, writeFileSync } from 'node:fs';
+import { existsSync, mkdirSync, mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { createInterface } from 'node:readline';
 import { chromium } from 'playwright-core';
-import WebSocket from 'ws';
 
 const BASE = process.env.VIBROLAB_URL ?? 'http://127.0.0.1:8080';
 const PASSWORD = process.env.VIBROLAB_ADMIN_PASSWORD;
@@ -47,6 +47,15 @@ async function step(name, fn) {
   } catch (e) {
     failed += 1;
     console.log(`FAIL ${name}: ${e.stack ?? e}`);
+  }
+}
+
+/** Polls `done` (sync or async) every 50 ms until it is true, failing after `ms`. */
+async function until(done, ms, what) {
+  const deadline = Date.now() + ms;
+  while (!(await done())) {
+    if (Date.now() > deadline) throw new Error(`timed out after ${ms} ms waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 50));
   }
 }
 
@@ -272,53 +281,60 @@ await step('sessions list filters by activity', async () => {
   await screenshot('sessions');
 });
 
-await step('live view shows a stream while vibrolab simulate feeds the WebSocket ingest', async () => {
+await step('live view shows a stream while a virtual Arduino streams through vibrolab gateway', async () => {
   const live = await api('POST', '/sessions', { subject_id: subjectId, activity: 'drill', condition: 'live' });
   liveSessionId = live.id;
   const stream = await api('POST', `/sessions/${live.id}/streams`, { placement: 'knee', sample_rate_hz: 200 });
-  const { token } = await api('POST', '/tokens', { name: `browser test ingest ${stamp}` });
+  const { token } = await api('POST', '/tokens', { name: `browser test gateway ${stamp}` });
   await go(`#/sessions/${live.id}/live`);
   await page.locator('.badge[data-state=open]').waitFor();
-  const ws = new WebSocket(`${BASE.replace(/^http/, 'ws')}/api/v1/streams/${stream.id}/ingest?format=serial_plotter`, {
-    headers: { authorization: `Bearer ${token}` },
-  });
-  const acks = [];
-  await new Promise((res, rej) => {
-    ws.once('error', rej);
-    ws.on('message', (m) => {
-      const f = JSON.parse(m.toString());
-      if (f.type === 'hello') res();
-      if (f.type === 'ack') acks.push(f);
-      if (f.type === 'error') rej(new Error(`ingest error ${m}`));
-    });
-  });
-  // The virtual Arduino, paced in real time, 200 Hz, batches of 20 lines (0.1 s).
-  const sim = spawn(BIN, ['simulate', '--stdout', '--realtime', '--format', 'serial_plotter', '--rate', '200',
-    '--scenario', 'drill_wood', '--placement', 'knee', '--duration', '4'], { stdio: ['ignore', 'pipe', 'inherit'] });
-  let lines = [];
-  let seq = 0;
-  for await (const line of createInterface({ input: sim.stdout })) {
-    lines.push(line);
-    if (lines.length === 20) {
-      ws.send(JSON.stringify({ seq, t0_s: seq * 0.1, lines: `${lines.join('\r\n')}\r\n` }));
-      seq += 1;
-      lines = [];
+  // A socat pty pair: `vibrolab simulate` writes one end as an Arduino would, the gateway
+  // reads the other, parses, spools and streams to the server's WebSocket ingest.
+  const dir = mkdtempSync(join(tmpdir(), 'vibrolab-live-'));
+  const [arduino, port] = [join(dir, 'arduino'), join(dir, 'port')];
+  const children = [];
+  const gatewayLog = [];
+  try {
+    const socat = spawn('socat', [`pty,rawer,echo=0,link=${arduino}`, `pty,rawer,echo=0,link=${port}`], { stdio: 'ignore' });
+    children.push(socat);
+    await until(() => existsSync(arduino) && existsSync(port), 10000, 'the socat pty pair');
+    const gateway = spawn(BIN, ['gateway', '--server', BASE, '--session', String(live.id), '--port', `${port}=knee`,
+      '--spool', join(dir, 'spool'), '--rate', '200'], { stdio: ['ignore', 'pipe', 'pipe'], env: { ...process.env, VIBROLAB_TOKEN: token } });
+    children.push(gateway);
+    for (const out of [gateway.stdout, gateway.stderr]) {
+      createInterface({ input: out }).on('line', (l) => gatewayLog.push(l));
     }
+    const logged = (needle) => gatewayLog.some((l) => l.includes(needle));
+    await until(() => logged('port open') && logged('server connected'), 15000, 'the gateway to open the port and connect');
+    // The virtual Arduino: 200 Hz in real time for 4 s.
+    const sim = spawn(BIN, ['simulate', '--pty', arduino, '--format', 'serial_plotter', '--rate', '200',
+      '--scenario', 'drill_wood', '--placement', 'knee', '--duration', '4'], { stdio: ['ignore', 'ignore', 'inherit'] });
+    children.push(sim);
+    await page.locator('.badge[data-state=live]').waitFor();
+    await screenshot('live');
+    await new Promise((res) => (sim.exitCode !== null ? res() : sim.once('exit', res)));
+    assert(sim.exitCode === 0, `vibrolab simulate exited ${sim.exitCode}`);
+    // Everything the Arduino printed is committed (the gateway spools until acked) …
+    let stored = null;
+    await until(async () => {
+      stored = await api('GET', `/streams/${stream.id}`);
+      return stored.sample_count >= 800;
+    }, 15000, 'the 800 samples to be stored');
+    assert(stored.sample_count === 800, `exactly the 800 printed samples stored (${stored.sample_count})`);
+    // … and the live view saw every one of them.
+    await page.waitForFunction((n) => {
+      const m = /(\d+) samples received/.exec(document.querySelector('.live .stats').textContent);
+      return m && Number(m[1]) >= n;
+    }, stored.sample_count);
+    const stats = await page.locator('.live .stats').textContent();
+    assert(new RegExp(`${stored.sample_count} samples received`).test(stats), `all samples seen live: ${stats}`);
+    await screenshot('live-complete');
+  } catch (e) {
+    console.log(gatewayLog.map((l) => `     gateway| ${l}`).join('\n'));
+    throw e;
+  } finally {
+    for (const child of children.reverse()) if (child.exitCode === null) child.kill('SIGTERM');
   }
-  const deadline = Date.now() + 10000;
-  while (acks.length < seq && Date.now() < deadline) await new Promise((r) => setTimeout(r, 50));
-  assert(acks.length === seq && seq >= 30, `every batch acknowledged: ${acks.length}/${seq}`);
-  await page.locator('.badge[data-state=live]').waitFor();
-  await page.waitForFunction((n) => {
-    const m = /(\d+) batches/.exec(document.querySelector('.live .stats').textContent);
-    return m && Number(m[1]) >= n;
-  }, seq);
-  const stats = await page.locator('.live .stats').textContent();
-  assert(new RegExp(`${seq} batches`).test(stats), `all batches seen live: ${stats}`);
-  await screenshot('live');
-  ws.close();
-  const stored = await api('GET', `/streams/${stream.id}`);
-  assert(stored.sample_count === acks.reduce((a, f) => a + f.accepted, 0), 'live samples stored');
 });
 
 await step('models: template, fill from subject, frequencies, mode shapes, FRF over a measured spectrum', async () => {
