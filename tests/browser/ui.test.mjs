@@ -384,17 +384,64 @@ await step('daily exposure: declared task plus a measured one', async () => {
   await screenshot('daily');
 });
 
-await step('sensors: register one and open the calibration wizard', async () => {
+await step('sensors: register one, run the six-position calibration wizard on a tumble capture', async () => {
   await go('#/sensors');
   await page.getByLabel('Serial or board label').fill(`board-${stamp}`);
   await page.getByRole('button', { name: 'Register sensor' }).click();
   await page.waitForURL(/#\/sensors\/\d+$/);
+  const sensorId = Number(/#\/sensors\/(\d+)$/.exec(page.url())[1]);
   await page.getByRole('heading', { name: 'Six-position calibration' }).waitFor();
+  // A tumble capture of a sensor with known errors (raw = offset + gain·a, AN-1057).
+  const offset = [0.1177, -0.1985, 0.335];
+  const gain = [1.0, 1.0121, 0.975];
+  await page.getByLabel('Capture').setInputFiles({ name: 'tumble.csv', mimeType: 'text/csv', buffer: Buffer.from(tumbleCsv(offset, gain)) });
+  await page.getByRole('button', { name: 'Preview calibration' }).click();
+  await page.getByText('Preview: not saved yet.').waitFor();
+  const before = await api('GET', `/sensors/${sensorId}`);
+  assert(!before.calibration, 'the preview stores nothing');
+  await screenshot('sensor-calibration-preview');
+  await page.getByRole('button', { name: 'Save calibration' }).click();
+  await page.getByText('Saved.').waitFor();
+  const stored = (await api('GET', `/sensors/${sensorId}`)).calibration;
+  assert(stored?.method === 'six_position', `stored as six_position: ${JSON.stringify(stored)}`);
+  for (let k = 0; k < 3; k += 1) {
+    assert(Math.abs(stored.offset_m_s2[k] - offset[k]) < 0.01, `offset ${k}: ${stored.offset_m_s2[k]} vs ${offset[k]}`);
+    assert(Math.abs(stored.gain[k] - gain[k]) < 0.002, `gain ${k}: ${stored.gain[k]} vs ${gain[k]}`);
+  }
   await screenshot('sensor-calibration');
   await go('#/sensors');
   assert(await page.getByRole('link', { name: `board-${stamp}` }).isVisible(), 'sensor listed');
   await screenshot('sensors');
 });
+
+/** A six-position capture (CSV, 100 Hz): each axis up and down held 3 s, 1 s turns between. */
+function tumbleCsv(offset, gain) {
+  const G = 9.80665;
+  const rate = 100;
+  const poses = [[0, 1], [1, 1], [2, 1], [0, -1], [1, -1], [2, -1]];
+  let seed = 42;
+  const noise = () => ((seed = (seed * 1103515245 + 12345) % 2147483648) / 2147483648) * 2 - 1;
+  const rows = ['t_s,x_m_s2,y_m_s2,z_m_s2'];
+  const push = (a) => {
+    const t = (rows.length - 1) / rate;
+    rows.push([t.toFixed(3), ...a.map((v, k) => (offset[k] + gain[k] * v + 0.03 * noise()).toFixed(5))].join(','));
+  };
+  const dir = ([axis, sign]) => [0, 1, 2].map((k) => (k === axis ? sign : 0));
+  poses.forEach((pose, i) => {
+    const g = dir(pose);
+    for (let n = 0; n < 3 * rate; n += 1) push(g.map((c) => c * G));
+    if (i + 1 < poses.length) {
+      const h = dir(poses[i + 1]);
+      for (let n = 0; n < rate; n += 1) {
+        const f = n / rate;
+        const v = g.map((c, k) => (1 - f) * c + f * h[k]);
+        const norm = Math.hypot(...v);
+        push(v.map((c) => (c / norm) * G));
+      }
+    }
+  });
+  return `${rows.join('\n')}\n`;
+}
 
 await step('API tokens: create (secret shown once) and revoke', async () => {
   await go('#/tokens');
