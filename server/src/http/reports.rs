@@ -230,14 +230,16 @@ async fn stream_inputs(
     let chunks = db::samples::chunks(&state.db, stream.id, None, None).await?;
     let calibration = stream.calibration.as_ref().map(|j| j.0.clone());
     let input_hash = samples::input_hash(&chunks, calibration.as_ref());
-    let mut block = samples::decode(&chunks).map_err(sample_error)?;
-    if let Some(c) = &calibration {
-        crate::calibration::apply(&mut block, c);
-    }
-    let rate = analyses::measured_rate_hz(&block, stream.sample_rate_hz);
+    let nominal_rate_hz = stream.sample_rate_hz;
     let for_charts = exposure.clone();
+    // Decoding and the chart series are CPU work: off the async runtime.
     let (time_history, running_rms) = state
         .run_cpu(move || -> ApiResult<_> {
+            let mut block = samples::decode(&chunks).map_err(sample_error)?;
+            if let Some(c) = &calibration {
+                crate::calibration::apply(&mut block, c);
+            }
+            let rate = analyses::measured_rate_hz(&block, nominal_rate_hz);
             Ok((
                 report::time_history(&block)?,
                 report::running_rms(&block, rate, &for_charts)?,
