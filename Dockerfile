@@ -5,11 +5,17 @@ WORKDIR /src
 COPY . .
 RUN cargo build --release -p vibrolab-server --bin vibrolab
 
+# The web UI's one npm dependency (uPlot), pinned by web/package-lock.json.
+FROM node:20-bookworm-slim AS web
+WORKDIR /web
+COPY web/ .
+RUN npm ci --omit=dev --no-audit --no-fund
+
 FROM debian:bookworm-slim
 RUN apt-get update && apt-get install -y --no-install-recommends ca-certificates && rm -rf /var/lib/apt/lists/* \
     && useradd --system --home /var/lib/vibrolab vibrolab && mkdir -p /var/lib/vibrolab && chown vibrolab /var/lib/vibrolab
 COPY --from=build /src/target/release/vibrolab /usr/local/bin/vibrolab
-COPY --from=build /src/web /usr/share/vibrolab/web
+COPY --from=web /web /usr/share/vibrolab/web
 USER vibrolab
 WORKDIR /var/lib/vibrolab
 ENV VIBROLAB_ADDR=0.0.0.0:8080 VIBROLAB_DATA_DIR=/var/lib/vibrolab VIBROLAB_WEB_DIR=/usr/share/vibrolab/web
