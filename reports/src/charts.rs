@@ -69,6 +69,25 @@ fn extent<'a>(values: impl IntoIterator<Item = &'a f64>) -> Option<(f64, f64)> {
 }
 
 /// An SVG that says there is nothing to draw.
+/// The x/y/z legend, in the same place and style on every chart.
+fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font: &str,
+) -> Result<(), ReportError>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .label_font((font, 14))
+        .draw()
+        .map_err(chart_error)
+}
+
 fn empty_chart(caption: &str, font: &str) -> Result<String, ReportError> {
     let mut svg = String::new();
     {
@@ -130,14 +149,7 @@ fn triaxial_chart(
                     PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .label_font((font, 14))
-            .draw()
-            .map_err(chart_error)?;
+        draw_legend(&mut chart, font)?;
         root.present().map_err(chart_error)?;
     }
     Ok(svg)
@@ -194,14 +206,7 @@ fn spectrum_chart(s: &SpectrumSeries, font: &str) -> Result<String, ReportError>
                     PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .label_font((font, 14))
-            .draw()
-            .map_err(chart_error)?;
+        draw_legend(&mut chart, font)?;
         root.present().map_err(chart_error)?;
     }
     Ok(svg)
@@ -256,14 +261,7 @@ fn bands_chart(s: &BandSeries, font: &str) -> Result<String, ReportError> {
                     Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled())
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.4))
-            .label_font((font, 14))
-            .draw()
-            .map_err(chart_error)?;
+        draw_legend(&mut chart, font)?;
         root.present().map_err(chart_error)?;
     }
     Ok(svg)
