@@ -105,6 +105,10 @@ pub struct ServeArgs {
     /// Seconds a WebSocket ingest connection may stay silent before it is closed.
     #[arg(long, env = "VIBROLAB_WS_IDLE_TIMEOUT_S", default_value_t = 60.0)]
     pub ws_idle_timeout_s: f64,
+    /// Seconds a connection may take to send a whole request head (and may stay idle
+    /// between requests) before it is closed.
+    #[arg(long, env = "VIBROLAB_HEADER_READ_TIMEOUT_S", default_value_t = 30.0)]
+    pub header_read_timeout_s: f64,
 }
 
 /// `vibrolab user …`

@@ -50,6 +50,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
     };
     let body_timeout = seconds("body-timeout-s", args.body_timeout_s)?;
     let ws_idle_timeout = seconds("ws-idle-timeout-s", args.ws_idle_timeout_s)?;
+    let header_read_timeout = seconds("header-read-timeout-s", args.header_read_timeout_s)?;
     let config = Config {
         addr: args.addr,
         database_url: args.db.database_url,
@@ -75,6 +76,7 @@ async fn serve(args: ServeArgs) -> anyhow::Result<ExitCode> {
         },
         body_timeout,
         ws_idle_timeout,
+        header_read_timeout,
     };
     tracing::info!(?config, "starting");
     let app = crate::startup::Application::build(config).await?;

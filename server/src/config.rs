@@ -32,12 +32,17 @@ pub struct Config {
     pub body_timeout: Duration,
     /// A WebSocket ingest connection that sends nothing (or reads no ack) for this long is closed.
     pub ws_idle_timeout: Duration,
+    /// A connection that has not sent a whole request head this long after it opened (or
+    /// after its previous response) is closed.
+    pub header_read_timeout: Duration,
 }
 
 /// Default [`Config::body_timeout`].
 pub const DEFAULT_BODY_TIMEOUT: Duration = Duration::from_secs(30);
 /// Default [`Config::ws_idle_timeout`].
 pub const DEFAULT_WS_IDLE_TIMEOUT: Duration = Duration::from_secs(60);
+/// Default [`Config::header_read_timeout`].
+pub const DEFAULT_HEADER_READ_TIMEOUT: Duration = Duration::from_secs(30);
 
 impl std::fmt::Debug for Config {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -60,6 +65,7 @@ impl std::fmt::Debug for Config {
             .field("db", &self.db)
             .field("body_timeout", &self.body_timeout)
             .field("ws_idle_timeout", &self.ws_idle_timeout)
+            .field("header_read_timeout", &self.header_read_timeout)
             .finish()
     }
 }
@@ -94,6 +100,7 @@ impl Config {
             db: crate::db::DbOptions::default(),
             body_timeout: DEFAULT_BODY_TIMEOUT,
             ws_idle_timeout: DEFAULT_WS_IDLE_TIMEOUT,
+            header_read_timeout: DEFAULT_HEADER_READ_TIMEOUT,
         }
     }
 

@@ -77,14 +77,9 @@ impl Application {
                 self.state.live.clone(),
             ));
         }
+        let header_read_timeout = self.state.config.header_read_timeout;
         let app = crate::http::app(self.state);
-        axum::serve(
-            self.listener,
-            app.into_make_service_with_connect_info::<SocketAddr>(),
-        )
-        .with_graceful_shutdown(shutdown)
-        .await
-        .context("serving HTTP")?;
+        crate::http::serve::serve(self.listener, app, header_read_timeout, shutdown).await;
         db.close().await;
         Ok(())
     }

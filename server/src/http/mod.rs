@@ -13,6 +13,7 @@ pub mod openapi;
 pub mod reports;
 pub mod samples;
 pub mod sensors;
+pub mod serve;
 pub mod sessions;
 pub mod streams;
 pub mod studies;

@@ -1,6 +1,7 @@
 //! Faults: the database going away and coming back (a private PostgreSQL cluster
 //! stopped with `pg_ctl stop -m immediate`), a full SQLite database, and stalled
-//! clients (an upload that stops sending, idle WebSockets).
+//! clients (an upload that stops sending, idle WebSockets, request heads sent a
+//! byte at a time, idle keep-alive connections).
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -531,4 +532,180 @@ async fn stalled_clients_are_timed_out_and_do_not_block_others() {
     );
     let (status, _) = get_json(&api, &token, "/healthz").await;
     assert_eq!(status, StatusCode::OK);
+}
+
+/// Opens a connection and starts a request head it never finishes: one more header
+/// line every 200 ms (slowloris) until the server closes the connection.
+async fn dripping_head(
+    addr: &str,
+) -> (tokio::net::tcp::OwnedReadHalf, tokio::task::JoinHandle<()>) {
+    let tcp = tokio::net::TcpStream::connect(addr).await.expect("connect");
+    let (read, mut write) = tcp.into_split();
+    let host = addr.to_string();
+    let drip = tokio::spawn(async move {
+        let start = format!("GET /healthz HTTP/1.1\r\nHost: {host}\r\n");
+        if write.write_all(start.as_bytes()).await.is_err() {
+            return;
+        }
+        for n in 0.. {
+            tokio::time::sleep(Duration::from_millis(200)).await;
+            let line = format!("X-Drip-{n}: {n}\r\n");
+            if write.write_all(line.as_bytes()).await.is_err() {
+                return;
+            }
+        }
+    });
+    (read, drip)
+}
+
+/// Waits until the server closes `read` (end of stream or reset) and returns what it
+/// sent before closing and how long after `since` it closed.
+async fn until_closed(
+    read: &mut tokio::net::tcp::OwnedReadHalf,
+    since: Instant,
+    limit: Duration,
+) -> Option<(Vec<u8>, Duration)> {
+    let mut got = Vec::new();
+    let closed = tokio::time::timeout(limit, async {
+        let mut buf = [0u8; 4096];
+        loop {
+            match read.read(&mut buf).await {
+                Ok(0) | Err(_) => break,
+                Ok(n) => got.extend_from_slice(&buf[..n]),
+            }
+        }
+    })
+    .await;
+    closed.ok().map(|()| (got, since.elapsed()))
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 4)]
+async fn slow_request_heads_and_idle_connections_are_closed_and_do_not_block_others() {
+    let _serial = serial().await;
+    const HEADER_TIMEOUT_S: f64 = 1.5;
+    const DRIPPING: usize = 64;
+    const SILENT: usize = 16;
+    const KEEP_ALIVE: usize = 8;
+    let target = Target::sqlite();
+    let server = Server::start(
+        &target.url(),
+        &target.log_dir(),
+        &[(
+            "VIBROLAB_HEADER_READ_TIMEOUT_S",
+            &HEADER_TIMEOUT_S.to_string(),
+        )],
+    )
+    .await;
+    let api = server.api();
+    let token = admin_token(&api).await;
+    let addr = api.base.trim_start_matches("http://").to_string();
+    let timeout = Duration::from_secs_f64(HEADER_TIMEOUT_S);
+
+    let started = Instant::now();
+    let mut dripping = Vec::new();
+    for _ in 0..DRIPPING {
+        dripping.push(dripping_head(&addr).await);
+    }
+    // Connections that send nothing at all, and ones that finished a request and then idle.
+    let mut silent = Vec::new();
+    for _ in 0..SILENT {
+        let tcp = tokio::net::TcpStream::connect(&addr)
+            .await
+            .expect("connect");
+        silent.push(tcp.into_split());
+    }
+    let mut kept_alive = Vec::new();
+    for _ in 0..KEEP_ALIVE {
+        let mut tcp = tokio::net::TcpStream::connect(&addr)
+            .await
+            .expect("connect");
+        let request = format!("GET /healthz HTTP/1.1\r\nHost: {addr}\r\n\r\n");
+        tcp.write_all(request.as_bytes()).await.expect("write");
+        let mut first = [0u8; 12];
+        tcp.read_exact(&mut first).await.expect("a response");
+        assert_eq!(&first, b"HTTP/1.1 200", "keep-alive request answered");
+        let answered = Instant::now();
+        kept_alive.push((tcp.into_split(), answered));
+    }
+
+    // Other clients are served promptly while all of those are open.
+    let mut latencies = Vec::new();
+    for _ in 0..20 {
+        let (r, took) = timed_get(&api, &token, "/api/v1/studies").await;
+        assert_eq!(r.status(), StatusCode::OK);
+        latencies.push(took);
+    }
+    let p99 = percentile_ms(&mut latencies, 99.0);
+    eprintln!(
+        "{DRIPPING} dripping heads, {SILENT} silent and {KEEP_ALIVE} idle keep-alive connections open: GET p99 {p99:.1} ms"
+    );
+    assert!(
+        p99 < 1_000.0,
+        "requests slowed by slow clients: p99 {p99} ms"
+    );
+
+    let limit = timeout + Duration::from_secs(5);
+    for (i, (mut read, drip)) in dripping.into_iter().enumerate() {
+        let closed = until_closed(&mut read, started, limit).await;
+        let (answer, took) = closed.unwrap_or_else(|| panic!("dripping connection {i} still open"));
+        drip.abort();
+        // The head never completed, so no request was served on it.
+        assert!(
+            answer.is_empty(),
+            "dripping connection {i} got {:?}",
+            String::from_utf8_lossy(&answer)
+        );
+        assert!(
+            took >= timeout.mul_f64(0.9),
+            "dripping connection {i} closed early, after {took:?}"
+        );
+        assert!(
+            took < limit,
+            "dripping connection {i} closed after {took:?}"
+        );
+    }
+    for (i, (mut read, _write)) in silent.into_iter().enumerate() {
+        let (answer, took) = until_closed(&mut read, started, limit)
+            .await
+            .unwrap_or_else(|| panic!("silent connection {i} still open"));
+        assert!(answer.is_empty(), "silent connection {i} got an answer");
+        assert!(
+            took >= timeout.mul_f64(0.9),
+            "silent connection {i} closed after {took:?}"
+        );
+    }
+    for (i, ((mut read, _write), answered)) in kept_alive.into_iter().enumerate() {
+        let (_, took) = until_closed(&mut read, answered, limit)
+            .await
+            .unwrap_or_else(|| panic!("idle keep-alive connection {i} still open"));
+        assert!(
+            took >= timeout.mul_f64(0.9),
+            "keep-alive connection {i} closed after {took:?}"
+        );
+    }
+    eprintln!(
+        "all slow and idle connections closed {:.1} s after they opened (header read timeout {HEADER_TIMEOUT_S} s)",
+        started.elapsed().as_secs_f64()
+    );
+    // A request whose head takes a little while, but less than the timeout, is served.
+    let mut tcp = tokio::net::TcpStream::connect(&addr)
+        .await
+        .expect("connect");
+    tcp.write_all(format!("GET /healthz HTTP/1.1\r\nHost: {addr}\r\n").as_bytes())
+        .await
+        .expect("write");
+    tokio::time::sleep(timeout.mul_f64(0.5)).await;
+    tcp.write_all(b"Connection: close\r\n\r\n")
+        .await
+        .expect("write");
+    let mut answer = Vec::new();
+    tokio::time::timeout(Duration::from_secs(5), tcp.read_to_end(&mut answer))
+        .await
+        .expect("answered")
+        .expect("read");
+    assert!(
+        answer.starts_with(b"HTTP/1.1 200"),
+        "{}",
+        String::from_utf8_lossy(&answer)
+    );
 }
