@@ -2,6 +2,8 @@
 //! transmissibility) and the daily exposure builder. Results are stored with their
 //! parameters, input hash and software version and served from there when asked again.
 
+use std::sync::Arc;
+
 use analysis::exposure::{ExposureKind, RunningRms, Task};
 use axum::Json;
 use axum::extract::{Path, State};
@@ -19,9 +21,11 @@ use super::streams::authorized_stream;
 use crate::analyses::{self, SOFTWARE_VERSION};
 use crate::auth::Principal;
 use crate::auth::access::Need;
-use crate::db::{self, analyses::AnalysisKey, streams::Stream};
+use crate::db::{self, analyses::AnalysisKey, samples::StoredChunk, streams::Stream};
+use crate::domain::Calibration;
 use crate::samples;
 use crate::state::AppState;
+use crate::store::codec::SampleBlock;
 use crate::telemetry::Metrics;
 
 /// Routes of this module.
@@ -34,10 +38,45 @@ pub fn router() -> OpenApiRouter<AppState> {
         .routes(routes!(daily_exposure))
 }
 
-/// Loads a stream's samples and runs `compute` on them, or answers the stored result.
+/// A stream's stored samples as the analyses read them: its chunks, read from the
+/// database once per request however many analyses use them, its calibration
+/// snapshot, and their hash (the key under which results are stored).
+#[derive(Clone)]
+pub(crate) struct StreamSamples {
+    chunks: Arc<Vec<StoredChunk>>,
+    calibration: Option<Calibration>,
+    pub(crate) input_hash: String,
+}
+
+impl StreamSamples {
+    /// Reads the stream's chunks and hashes them with its calibration.
+    pub(crate) async fn load(state: &AppState, stream: &Stream) -> ApiResult<Self> {
+        let chunks = db::samples::chunks(&state.db, stream.id, None, None).await?;
+        let calibration = stream.calibration.as_ref().map(|j| j.0.clone());
+        let input_hash = samples::input_hash(&chunks, calibration.as_ref());
+        Ok(Self {
+            chunks: Arc::new(chunks),
+            calibration,
+            input_hash,
+        })
+    }
+
+    /// The samples decoded and calibrated: CPU work, for the CPU pool.
+    pub(crate) fn block(&self) -> ApiResult<SampleBlock> {
+        let mut block = samples::decode(&self.chunks).map_err(sample_error)?;
+        if let Some(c) = &self.calibration {
+            crate::calibration::apply(&mut block, c);
+        }
+        Ok(block)
+    }
+}
+
+/// Answers the stored result of analysis `kind` with `parameters` on these samples,
+/// or runs `compute` on them (on the CPU pool) and stores its result.
 pub(crate) async fn cached<F>(
     state: &AppState,
     stream: &Stream,
+    samples: &StreamSamples,
     kind: &str,
     parameters: Value,
     compute: F,
@@ -45,16 +84,12 @@ pub(crate) async fn cached<F>(
 where
     F: FnOnce(analysis::signal::Triaxial) -> Result<Value, ApiError> + Send + 'static,
 {
-    // The chunks are read once: hashed to find a stored result, decoded on a miss.
-    let chunks = db::samples::chunks(&state.db, stream.id, None, None).await?;
-    let calibration = stream.calibration.as_ref().map(|j| j.0.clone());
-    let input_hash = samples::input_hash(&chunks, calibration.as_ref());
     let key = AnalysisKey {
         stream_id: Some(stream.id),
         session_id: None,
         kind,
         parameters: &parameters,
-        input_hash: &input_hash,
+        input_hash: &samples.input_hash,
         software_version: SOFTWARE_VERSION,
     };
     if let Some(stored) = db::analyses::find(&state.db, &key.cache_key()).await? {
@@ -66,13 +101,11 @@ where
             "the stream holds no samples yet",
         ));
     }
-    let mut block = samples::decode(&chunks).map_err(sample_error)?;
+    let samples = samples.clone();
     let nominal = stream.sample_rate_hz;
     let result = state
         .run_cpu(move || {
-            if let Some(c) = &calibration {
-                crate::calibration::apply(&mut block, c);
-            }
+            let block = samples.block()?;
             let rate = analyses::measured_rate_hz(&block, nominal);
             let record = analyses::triaxial(&block, rate)?;
             compute(record)
@@ -119,8 +152,9 @@ async fn stream_exposure(
     let hours = q.exposure_hours.unwrap_or(8.0);
     analysis::exposure::daily::check_exposure_hours("exposure_hours", hours)?;
     let running = q.running_rms.unwrap_or(RunningRms::Linear);
+    let samples = StreamSamples::load(&state, &stream).await?;
     Ok(Json(
-        exposure_document(&state, &stream, kind, hours, running).await?,
+        exposure_document(&state, &stream, &samples, kind, hours, running).await?,
     ))
 }
 
@@ -129,6 +163,7 @@ async fn stream_exposure(
 pub(crate) async fn exposure_document(
     state: &AppState,
     stream: &Stream,
+    samples: &StreamSamples,
     kind: ExposureKind,
     hours: f64,
     running: RunningRms,
@@ -141,9 +176,14 @@ pub(crate) async fn exposure_document(
     };
     let parameters =
         json!({"kind": kind, "exposure_hours": hours, "running_rms": running, "range_m_s2": range});
-    cached(state, stream, "exposure", parameters, move |record| {
-        to_value(analyses::exposure(&record, kind, hours, running, range)?)
-    })
+    cached(
+        state,
+        stream,
+        samples,
+        "exposure",
+        parameters,
+        move |record| to_value(analyses::exposure(&record, kind, hours, running, range)?),
+    )
     .await
 }
 
@@ -192,9 +232,11 @@ async fn stream_spectrum(
     let stream = authorized_stream(&state, &principal, id, Need::Read).await?;
     let len = segment_len(q.segment_len, &stream)?;
     let peaks = q.peaks.unwrap_or(5).min(100);
+    let samples = StreamSamples::load(&state, &stream).await?;
     let doc = cached(
         &state,
         &stream,
+        &samples,
         "spectrum",
         json!({"segment_len": len, "peaks": peaks}),
         move |record| to_value(analyses::spectrum(&record, len, peaks)?),
@@ -229,9 +271,11 @@ async fn stream_third_octave(
     let stream = authorized_stream(&state, &principal, id, Need::Read).await?;
     let len = segment_len(q.segment_len, &stream)?;
     let (min_hz, max_hz) = (q.min_hz.unwrap_or(1.0), q.max_hz.unwrap_or(400.0));
+    let samples = StreamSamples::load(&state, &stream).await?;
     let doc = cached(
         &state,
         &stream,
+        &samples,
         "third_octave",
         json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
         move |record| to_value(analyses::third_octave(&record, len, min_hz, max_hz)?),
@@ -378,6 +422,12 @@ pub(crate) fn day_of(
     })
 }
 
+/// The stream a task's magnitude was measured on, and the hash of its samples.
+pub(crate) struct MeasuredOn {
+    pub stream: Stream,
+    pub input_hash: String,
+}
+
 /// The tasks of a day with their magnitudes: declared, or from the exposure document
 /// of a measured stream the principal may read (which is returned with the task).
 pub(crate) async fn resolve_tasks(
@@ -385,7 +435,7 @@ pub(crate) async fn resolve_tasks(
     principal: &Principal,
     kind: ExposureKind,
     input: Vec<DailyTask>,
-) -> ApiResult<Vec<(Task, Option<Stream>)>> {
+) -> ApiResult<Vec<(Task, Option<MeasuredOn>)>> {
     if input.len() > 100 {
         return Err(ApiError::validation("tasks", "at most 100 tasks"));
     }
@@ -399,8 +449,10 @@ pub(crate) async fn resolve_tasks(
                 let hours = t
                     .duration_h
                     .clamp(1e-3, analysis::exposure::daily::MAX_EXPOSURE_H);
+                let samples = StreamSamples::load(state, &stream).await?;
                 let doc =
-                    exposure_document(state, &stream, kind, hours, RunningRms::Linear).await?;
+                    exposure_document(state, &stream, &samples, kind, hours, RunningRms::Linear)
+                        .await?;
                 let value = match kind {
                     ExposureKind::HandArm => doc["a_hv_m_s2"].as_f64(),
                     ExposureKind::WholeBody => {
@@ -417,7 +469,10 @@ pub(crate) async fn resolve_tasks(
                     }
                 }
                 .ok_or_else(|| ApiError::internal("exposure document without a value"))?;
-                measured = Some(stream);
+                measured = Some(MeasuredOn {
+                    stream,
+                    input_hash: samples.input_hash,
+                });
                 value
             }
             _ => {

@@ -14,10 +14,9 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use vibrolab_reports::ReportDocument;
 
-use super::analyses::{self as stored, DailyTask};
+use super::analyses::{self as stored, DailyTask, StreamSamples};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
-use super::samples::sample_error;
 use super::sessions::authorized_session;
 use super::subjects::authorized_subject;
 use crate::analyses;
@@ -25,7 +24,6 @@ use crate::auth::Principal;
 use crate::auth::access::Need;
 use crate::db::{self, streams::Stream};
 use crate::report::{self, StreamInputs, TaskInput};
-use crate::samples;
 use crate::state::AppState;
 
 /// Routes of this module.
@@ -201,7 +199,9 @@ async fn stream_inputs(
         Some(id) => db::sensors::get(&state.db, id).await?,
         None => None,
     };
-    let value = stored::exposure_document(state, &stream, kind, hours, running).await?;
+    // The chunks are read once, for the three stored analyses and the charts.
+    let samples = StreamSamples::load(state, &stream).await?;
+    let value = stored::exposure_document(state, &stream, &samples, kind, hours, running).await?;
     let exposure: ExposureAssessment = serde_json::from_value(value).map_err(ApiError::internal)?;
     let (spectrum, third_octave) = match stored::segment_len(None, &stream) {
         Ok(len) => {
@@ -209,6 +209,7 @@ async fn stream_inputs(
             let spectrum = stored::cached(
                 state,
                 &stream,
+                &samples,
                 "spectrum",
                 json!({"segment_len": len, "peaks": peaks}),
                 move |r| stored::to_value(analyses::spectrum(&r, len, peaks)?),
@@ -218,6 +219,7 @@ async fn stream_inputs(
             let bands = stored::cached(
                 state,
                 &stream,
+                &samples,
                 "third_octave",
                 json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
                 move |r| stored::to_value(analyses::third_octave(&r, len, min_hz, max_hz)?),
@@ -227,18 +229,13 @@ async fn stream_inputs(
         }
         Err(_) => (None, None),
     };
-    let chunks = db::samples::chunks(&state.db, stream.id, None, None).await?;
-    let calibration = stream.calibration.as_ref().map(|j| j.0.clone());
-    let input_hash = samples::input_hash(&chunks, calibration.as_ref());
+    let input_hash = samples.input_hash.clone();
     let nominal_rate_hz = stream.sample_rate_hz;
     let for_charts = exposure.clone();
     // Decoding and the chart series are CPU work: off the async runtime.
     let (time_history, running_rms) = state
         .run_cpu(move || -> ApiResult<_> {
-            let mut block = samples::decode(&chunks).map_err(sample_error)?;
-            if let Some(c) = &calibration {
-                crate::calibration::apply(&mut block, c);
-            }
+            let block = samples.block()?;
             let rate = analyses::measured_rate_hz(&block, nominal_rate_hz);
             Ok((
                 report::time_history(&block)?,
@@ -328,25 +325,19 @@ async fn daily_report(
     let resolved = stored::resolve_tasks(&state, &principal, req.kind, req.tasks).await?;
     let mut inputs = Vec::with_capacity(resolved.len());
     let mut tasks = Vec::with_capacity(resolved.len());
-    for (task, stream) in resolved {
-        let input_hash = match &stream {
-            Some(s) => Some(samples::input_hash(
-                &db::samples::chunks(&state.db, s.id, None, None).await?,
-                s.calibration.as_ref().map(|j| &j.0),
-            )),
-            None => None,
+    for (task, measured) in resolved {
+        let source = match &measured {
+            Some(m) => format!(
+                "stream {} ({}, session {})",
+                m.stream.id, m.stream.placement, m.stream.session_id
+            ),
+            None => "declared".into(),
         };
         inputs.push(TaskInput {
-            source: match &stream {
-                Some(s) => format!(
-                    "stream {} ({}, session {})",
-                    s.id, s.placement, s.session_id
-                ),
-                None => "declared".into(),
-            },
+            source,
             a_m_s2: task.a_m_s2,
             duration_h: task.duration_h,
-            input_hash,
+            input_hash: measured.map(|m| m.input_hash),
         });
         tasks.push(task);
     }
