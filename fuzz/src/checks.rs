@@ -13,8 +13,11 @@ use server::ingest::parse::{
 };
 use server::store::codec::{MAGIC, SampleBlock, decode_chunk, encode_chunk, read_header};
 
+/// A target's property: panics on an input that breaks it.
+pub type Check = fn(&[u8]);
+
 /// Every target: its name (the folder of its corpus) and its check.
-pub const TARGETS: [(&str, fn(&[u8])); 6] = [
+pub const TARGETS: [(&str, Check); 6] = [
     ("parse_auto", parse_auto),
     ("parse_fixed", parse_fixed),
     ("ingest_binary_frame", ingest_binary_frame),
