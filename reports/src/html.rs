@@ -273,6 +273,7 @@ pub fn render(doc: &ReportDocument) -> Result<String, ReportError> {
 
     o.push_str("<h2>Model and measurement</h2>");
     if doc.model.available {
+        let _ = write!(o, "<p>{}.</p>", escape(&doc.model.note));
         o.push_str("<table><tr><th>Quantity</th><th>Model</th><th>Measured</th></tr>");
         for m in &doc.model.rows {
             let _ = write!(

@@ -183,6 +183,8 @@
 
 = Model and measurement
 #if r.model.available [
+  #r.model.note.
+
   #grid-table(
     columns: (1fr, auto, auto),
     align: (left, right, right),

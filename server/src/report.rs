@@ -12,9 +12,9 @@ use analysis::weighting::WeightingFilter;
 use serde_json::Value;
 use sha2::{Digest, Sha256};
 use vibrolab_reports::document::{
-    AxisRow, BandSeries, ChartData, DailyRow, Figure, Limits, Method, ModelComparison, Notice,
-    ReportDocument, ReportKind, SensorInfo, SessionInfo, SpectrumSeries, Status, StreamSection,
-    SubjectInfo, Summary, TaskRow, TriaxialSeries,
+    AxisRow, BandSeries, ChartData, DailyRow, Figure, Limits, Method, ModelComparison, ModelRow,
+    Notice, ReportDocument, ReportKind, SensorInfo, SessionInfo, SpectrumSeries, Status,
+    StreamSection, SubjectInfo, Summary, TaskRow, TriaxialSeries,
 };
 
 use crate::analyses::SOFTWARE_VERSION;
@@ -49,6 +49,60 @@ pub struct StreamInputs {
     pub running_rms: TriaxialSeries,
     /// SHA-256 of the stream's stored chunks.
     pub input_hash: String,
+}
+
+/// The session's latest model comparison (`POST /models/compare`, stored with the session).
+pub struct ModelRun {
+    /// The request's parameters as stored (`model`, `axis`, …).
+    pub parameters: Value,
+    /// The comparison document as the endpoint answered it.
+    pub result: Value,
+    /// The measured stream's placement.
+    pub placement: String,
+    /// When it was computed (RFC 3339).
+    pub computed_at: String,
+}
+
+/// "Model and measurement": each natural frequency of the model beside the nearest
+/// peak of the measured PSD, as `POST /models/compare` answered.
+pub fn model_comparison(run: Option<&ModelRun>) -> ModelComparison {
+    let Some(run) = run else {
+        return ModelComparison {
+            available: false,
+            note: NO_MODEL_RUN.into(),
+            rows: vec![],
+        };
+    };
+    let model = match run.parameters["model"]["template"].as_str() {
+        Some(template) => format!("template {template}"),
+        None => "a matrix model".into(),
+    };
+    let axis = run.parameters["axis"].as_str().unwrap_or("z");
+    let rows = run.result["modes"]
+        .as_array()
+        .map(Vec::as_slice)
+        .unwrap_or_default()
+        .iter()
+        .enumerate()
+        .map(|(i, m)| ModelRow {
+            quantity: format!("natural frequency {} / nearest measured PSD peak", i + 1),
+            model: Figure::optional(m["frequency_hz"].as_f64(), "Hz", "-"),
+            measured: Figure::optional(m["nearest_peak_hz"].as_f64(), "Hz", "no peak"),
+        })
+        .collect();
+    let overlay = if run.result.get("transmissibility").is_some() {
+        "; the transmissibility overlay was computed too"
+    } else {
+        ""
+    };
+    ModelComparison {
+        available: true,
+        note: format!(
+            "Latest model comparison of the session ({}): {model} against the {axis} axis of the {} stream{overlay}",
+            run.computed_at, run.placement
+        ),
+        rows,
+    }
 }
 
 fn status(s: ExposureStatus) -> Status {
@@ -421,11 +475,7 @@ pub fn session_document(
         tasks: vec![],
         warnings: all_warnings(&streams),
         streams,
-        model: ModelComparison {
-            available: false,
-            note: NO_MODEL_RUN.into(),
-            rows: vec![],
-        },
+        model: model_comparison(None),
     }
 }
 
@@ -524,5 +574,30 @@ mod tests {
         let s = bucket_max(&t, [&v, &v, &v], 3);
         assert_eq!(s.x_m_s2, vec![9.0, 2.0, 0.0]);
         assert_eq!(s.t_s, vec![3.0, 7.0, 9.0]);
+    }
+
+    #[test]
+    fn a_model_comparison_prints_each_mode_beside_its_nearest_peak() {
+        assert_eq!(model_comparison(None).note, NO_MODEL_RUN);
+        let run = ModelRun {
+            parameters: serde_json::json!({"model": {"template": "elbow_2dof"}, "axis": "y"}),
+            result: serde_json::json!({"modes": [
+                {"frequency_hz": 7.74089, "nearest_peak_hz": 8.0},
+                {"frequency_hz": 10.0018, "nearest_peak_hz": null},
+            ]}),
+            placement: "elbow".into(),
+            computed_at: "2026-12-14T03:00:00Z".into(),
+        };
+        let c = model_comparison(Some(&run));
+        assert!(c.available);
+        assert!(
+            c.note
+                .contains("template elbow_2dof against the y axis of the elbow stream")
+        );
+        assert!(!c.note.contains("transmissibility"));
+        assert_eq!(c.rows.len(), 2);
+        assert_eq!(c.rows[0].model.with_unit(), "7.74 Hz");
+        assert_eq!(c.rows[0].measured.with_unit(), "8.00 Hz");
+        assert_eq!(c.rows[1].measured.text, "no peak");
     }
 }

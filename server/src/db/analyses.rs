@@ -64,3 +64,32 @@ pub async fn store(
     .await.map(|r| r.rows_affected()))?;
     Ok(())
 }
+
+/// A stored result with what produced it.
+#[derive(Debug, Clone, sqlx::FromRow)]
+pub struct StoredAnalysis {
+    /// The stream analysed, if one.
+    pub stream_id: Option<i64>,
+    /// The parameters it was computed with.
+    pub parameters: sqlx::types::Json<serde_json::Value>,
+    /// The result.
+    pub result: sqlx::types::Json<serde_json::Value>,
+    /// When it was computed.
+    pub created_at: chrono::DateTime<chrono::Utc>,
+}
+
+/// The newest stored result of `kind` for a session (e.g. its last model comparison).
+pub async fn latest_for_session(
+    db: &Db,
+    session_id: i64,
+    kind: &str,
+) -> Result<Option<StoredAnalysis>, sqlx::Error> {
+    on_pool!(db, pool => sqlx::query_as::<_, StoredAnalysis>(
+        "select stream_id, parameters, result, created_at from analysis_results \
+         where session_id = $1 and kind = $2 order by created_at desc, id desc limit 1",
+    )
+    .bind(session_id)
+    .bind(kind)
+    .fetch_optional(pool)
+    .await)
+}

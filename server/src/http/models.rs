@@ -10,10 +10,15 @@ use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
+use super::analyses::StreamSamples;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppJson;
 use crate::auth::Principal;
+use crate::db::{self, analyses::AnalysisKey};
 use crate::state::AppState;
+
+/// The kind under which model comparisons are stored with their session.
+pub(crate) const MODEL_COMPARISON: &str = "model_comparison";
 
 /// Routes of this module.
 pub fn router() -> OpenApiRouter<AppState> {
@@ -177,7 +182,9 @@ pub struct CompareRequest {
 
 /// The thesis's validation in one call: the model's natural frequencies beside the
 /// nearest measured PSD peaks of a stream, and optionally the model transmissibility
-/// over the measured H1 between two placements, with coherence.
+/// over the measured H1 between two placements, with coherence. The result is stored
+/// with the stream's session (and answered from there when asked again): the session's
+/// report shows its latest comparison under "Model and measurement".
 #[utoipa::path(post, path = "/api/v1/models/compare", tag = "models", request_body = CompareRequest,
     responses((status = 200, description = "modes with nearest peaks; optional transmissibility overlay", body = Object),
         (status = 401, body = Problem), (status = 404, body = Problem), (status = 422, body = Problem)))]
@@ -208,23 +215,46 @@ async fn compare_model(
         "z" => 2,
         _ => return Err(ApiError::validation("axis", "must be x, y or z")),
     };
-    let out_block = crate::samples::read(&state.db, output.id, None, None)
-        .await
-        .map_err(super::samples::sample_error)?;
-    let in_block = match &input {
-        Some(s) => Some(
-            crate::samples::read(&state.db, s.id, None, None)
-                .await
-                .map_err(super::samples::sample_error)?,
-        ),
+    // Stored like the other analyses (keyed by the request and the samples' hashes), so
+    // the session's report can show the latest comparison and recompute it.
+    let out_samples = StreamSamples::load(&state, &output).await?;
+    let in_samples = match &input {
+        Some(s) => Some(StreamSamples::load(&state, s).await?),
         None => None,
     };
+    let axis_name = ["x", "y", "z"][axis];
+    let parameters = serde_json::json!({
+        "model": req.model,
+        "stream_id": req.stream_id,
+        "axis": axis_name,
+        "segment_len": req.segment_len,
+        "peaks": req.peaks,
+        "input_stream_id": req.input_stream_id,
+        "output_dof": req.output_dof,
+    });
+    let input_hash = match &in_samples {
+        Some(i) => format!("{}+{}", i.input_hash, out_samples.input_hash),
+        None => out_samples.input_hash.clone(),
+    };
+    let key = AnalysisKey {
+        stream_id: Some(output.id),
+        session_id: Some(output.session_id),
+        kind: MODEL_COMPARISON,
+        parameters: &parameters,
+        input_hash: &input_hash,
+        software_version: crate::analyses::SOFTWARE_VERSION,
+    };
+    if let Some(stored) = db::analyses::find(&state.db, &key.cache_key()).await? {
+        return Ok(Json(stored));
+    }
     let (out_rate, in_rate) = (
         output.sample_rate_hz,
         input.as_ref().map(|s| s.sample_rate_hz),
     );
     let doc = state
         .run_cpu(move || -> ApiResult<Value> {
+            let out_block = out_samples.block()?;
+            let in_block = in_samples.map(|s| s.block()).transpose()?;
             let built = req.model.build()?;
             let solution = modal::solve(&built.model)?;
             let rate = crate::analyses::measured_rate_hz(&out_block, out_rate);
@@ -282,5 +312,7 @@ async fn compare_model(
             Ok(doc)
         })
         .await??;
+    crate::telemetry::Metrics::add(&state.metrics.analyses_computed, 1);
+    db::analyses::store(&state.db, &key, &doc).await?;
     Ok(Json(doc))
 }

@@ -17,6 +17,7 @@ use vibrolab_reports::ReportDocument;
 use super::analyses::{self as stored, DailyTask, StreamSamples};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
+use super::models::MODEL_COMPARISON;
 use super::sessions::authorized_session;
 use super::subjects::authorized_subject;
 use crate::analyses;
@@ -289,7 +290,26 @@ async fn session_report(
             inputs.push(stream_inputs(&state, stream, kind, hours, running).await?);
         }
     }
-    let doc = report::session_document(&session, &subject, &study, kind, hours, running, inputs);
+    let model_run = match db::analyses::latest_for_session(&state.db, id, MODEL_COMPARISON).await? {
+        Some(stored) => {
+            let placement = match stored.stream_id {
+                Some(sid) => db::streams::get(&state.db, sid).await?.map(|s| s.placement),
+                None => None,
+            };
+            Some(report::ModelRun {
+                parameters: stored.parameters.0,
+                result: stored.result.0,
+                placement: placement.unwrap_or_else(|| "measured".into()),
+                computed_at: stored
+                    .created_at
+                    .to_rfc3339_opts(chrono::SecondsFormat::Secs, true),
+            })
+        }
+        None => None,
+    };
+    let mut doc =
+        report::session_document(&session, &subject, &study, kind, hours, running, inputs);
+    doc.model = report::model_comparison(model_run.as_ref());
     let stem = format!(
         "vibrolab-session-{}-{}-report",
         session.id,

@@ -227,7 +227,7 @@ async fn analyses_of_a_drill_session(app: TestApp) {
 }
 on_both_backends!(analyses_of_a_drill_session);
 
-async fn metric(app: &TestApp, name: &str) -> u64 {
+pub(crate) async fn metric(app: &TestApp, name: &str) -> u64 {
     let text = reqwest::get(app.url("/metrics"))
         .await
         .unwrap()

@@ -535,3 +535,104 @@ async fn reports_follow_study_access(app: TestApp) {
     assert_eq!(problem["field"], "exposure_hours");
 }
 on_both_backends!(reports_follow_study_access);
+
+/// A model comparison is stored with its session: asked again it is served, not
+/// recomputed, and the session's report prints each natural frequency beside the
+/// nearest measured peak, the same figures in JSON, HTML and PDF.
+async fn session_report_shows_the_latest_model_comparison(app: TestApp) {
+    let f = drill_session(&app).await;
+    let compare = json!({"model": {"template": "sdof", "parameters": {}}, "stream_id": f.elbow,
+                         "input_stream_id": f.drill, "axis": "x", "segment_len": 1024});
+    let (s, cmp) = app
+        .call(
+            Some(&f.admin),
+            Method::POST,
+            "/api/v1/models/compare",
+            Some(compare.clone()),
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{cmp}");
+    let computed = crate::analyses::metric(&app, "vibrolab_analyses_computed_total").await;
+    let (s, again) = app
+        .call(
+            Some(&f.admin),
+            Method::POST,
+            "/api/v1/models/compare",
+            Some(compare),
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK);
+    assert_eq!(again, cmp, "the stored comparison is served");
+    assert_eq!(
+        crate::analyses::metric(&app, "vibrolab_analyses_computed_total").await,
+        computed,
+        "asked again, the comparison is not recomputed"
+    );
+
+    let base = format!("/api/v1/sessions/{}/report", f.session_id);
+    let (s, report) = app
+        .call(
+            Some(&f.admin),
+            Method::GET,
+            &format!("{base}?format=json"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{report}");
+    let model = &report["model"];
+    assert_eq!(model["available"], true, "{model}");
+    let note = model["note"].as_str().unwrap();
+    assert!(
+        note.contains("template sdof") && note.contains("x axis of the elbow stream"),
+        "{note}"
+    );
+    let modes = cmp["modes"].as_array().unwrap();
+    let rows = model["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), modes.len());
+    for (row, mode) in rows.iter().zip(modes) {
+        assert_eq!(row["model"]["value"], mode["frequency_hz"], "{row}");
+        assert_eq!(row["measured"]["value"], mode["nearest_peak_hz"], "{row}");
+        assert_eq!(row["model"]["unit"], "Hz");
+    }
+    let first = &rows[0];
+    let printed = |figure: &serde_json::Value| {
+        format!(
+            "{} {}",
+            figure["text"].as_str().unwrap(),
+            figure["unit"].as_str().unwrap()
+        )
+    };
+    let (model_hz, measured_hz) = (printed(&first["model"]), printed(&first["measured"]));
+
+    let (s, _, _, html) = get_bytes(&app, &f.admin, &format!("{base}?format=html")).await;
+    assert_eq!(s, StatusCode::OK);
+    let html = String::from_utf8(html).unwrap();
+    assert!(!html.contains("no model run"));
+    assert!(
+        html.contains(&model_hz) && html.contains(&measured_hz),
+        "HTML prints {model_hz} and {measured_hz}"
+    );
+
+    let (s, _, _, pdf) = get_bytes(&app, &f.admin, &format!("{base}?format=pdf")).await;
+    assert_eq!(s, StatusCode::OK);
+    let file = artefact_dir(&format!("model-{}", app.backend_name())).join("report.pdf");
+    std::fs::write(&file, &pdf).unwrap();
+    if !poppler("pdftotext") {
+        return;
+    }
+    let text = Command::new("pdftotext")
+        .arg(&file)
+        .arg("-")
+        .output()
+        .unwrap();
+    assert!(text.status.success());
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(!text.contains("no model run"));
+    assert!(text.contains("natural frequency 1"), "{text}");
+    assert!(
+        text.contains(first["model"]["text"].as_str().unwrap())
+            && text.contains(first["measured"]["text"].as_str().unwrap()),
+        "the PDF prints {model_hz} and {measured_hz}"
+    );
+}
+on_both_backends!(session_report_shows_the_latest_model_comparison);
