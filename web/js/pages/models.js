@@ -153,7 +153,8 @@ export async function view() {
       });
       cout.innerHTML = `<table><thead><tr><th>Mode</th><th>model f (Hz)</th><th>nearest measured peak (Hz)</th><th>difference</th></tr></thead><tbody>${
         r.modes.map((m, i) => `<tr><td>${i + 1}</td><td>${num(m.frequency_hz, 2)}</td><td>${num(m.nearest_peak_hz, 2)}</td><td>${m.relative_difference == null ? '–' : `${num(m.relative_difference * 100, 1)} %`}</td></tr>`).join('')
-      }</tbody></table>${r.transmissibility ? '<p class="hint">Model transmissibility over the measured H1 is included in the answer (needs a template with a base).</p>' : ''}`;
+      }</tbody></table>${r.transmissibility ? '<p class="hint">Model transmissibility over the measured H1 is included in the answer (needs a template with a base).</p>' : ''}
+      <p class="hint">Saved with the session: its report shows this comparison under “Model and measurement” (<a href="/api/v1/sessions/${encodeURIComponent(f.get('session'))}/report?format=pdf">PDF</a>).</p>`;
     } catch (x) {
       showError(cout, x);
     }
