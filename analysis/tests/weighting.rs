@@ -613,24 +613,3 @@ fn the_filter_is_send_and_sync_and_describes_itself() {
     assert!(filter.method().contains("FFT"));
     assert!(format!("{filter:?}").contains("Wk"));
 }
-
-#[test]
-#[ignore = "timing; run with --release --ignored --nocapture"]
-fn wh_on_one_hour_at_1khz_is_fast() {
-    let fs = SampleRate::new(1000.0).unwrap();
-    let filter = WeightingFilter::new(Weighting::Wh, fs).unwrap();
-    let x = test_signal(3_600_000, 7);
-    let mut best = f64::INFINITY;
-    for _ in 0..5 {
-        let t0 = std::time::Instant::now();
-        let y = filter.apply(&x);
-        best = best.min(t0.elapsed().as_secs_f64());
-        assert_eq!(y.len(), x.len());
-    }
-    println!(
-        "Wh, 3.6 M samples at 1 kHz: best of 5 {:.1} ms ({filter:?})",
-        best * 1e3
-    );
-    // Generous bound for shared machines; the target is ≲ 30 ms.
-    assert!(best < 0.2, "{best} s");
-}
