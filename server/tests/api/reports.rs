@@ -141,6 +141,27 @@ fn poppler(tool: &str) -> bool {
     found
 }
 
+/// Keeps `pdf` as `dir/name` and returns its text read back by poppler's pdftotext;
+/// None (the reason printed) when poppler is missing outside CI.
+fn pdf_text(dir: &std::path::Path, name: &str, pdf: &[u8]) -> Option<String> {
+    let file = dir.join(name);
+    std::fs::write(&file, pdf).unwrap();
+    if !poppler("pdftotext") {
+        return None;
+    }
+    let out = Command::new("pdftotext")
+        .arg(&file)
+        .arg("-")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "pdftotext failed on {}",
+        file.display()
+    );
+    Some(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
 async fn session_report_matches_the_exposure_endpoint(app: TestApp) {
     let f = drill_session(&app).await;
     let base = format!("/api/v1/sessions/{}/report", f.session_id);
@@ -357,18 +378,10 @@ async fn session_report_matches_the_exposure_endpoint(app: TestApp) {
         pdf.len()
     );
     let dir = artefact_dir(&format!("session-{}", app.backend_name()));
-    let file = dir.join("report.pdf");
-    std::fs::write(&file, &pdf).unwrap();
-    if !(poppler("pdftotext") && poppler("pdftoppm")) {
+    let Some(text) = pdf_text(&dir, "report.pdf", &pdf) else {
         return;
-    }
-    let text = Command::new("pdftotext")
-        .arg(&file)
-        .arg("-")
-        .output()
-        .unwrap();
-    assert!(text.status.success());
-    let text = String::from_utf8_lossy(&text.stdout);
+    };
+    let file = dir.join("report.pdf");
     assert!(
         text.contains(&headline),
         "the PDF prints {headline}:\n{text}"
@@ -381,6 +394,9 @@ async fn session_report_matches_the_exposure_endpoint(app: TestApp) {
     );
     for personal in PERSONAL {
         assert!(!text.contains(personal), "the PDF leaks {personal}");
+    }
+    if !poppler("pdftoppm") {
+        return;
     }
     let status = Command::new("pdftoppm")
         .args(["-png", "-r", "70"])
@@ -475,14 +491,7 @@ async fn daily_report_of_a_subject(app: TestApp) {
     let pdf = r.bytes().await.unwrap();
     assert!(pdf.starts_with(b"%PDF-"));
     let dir = artefact_dir(&format!("daily-{}", app.backend_name()));
-    std::fs::write(dir.join("daily.pdf"), &pdf).unwrap();
-    if poppler("pdftotext") {
-        let text = Command::new("pdftotext")
-            .arg(dir.join("daily.pdf"))
-            .arg("-")
-            .output()
-            .unwrap();
-        let text = String::from_utf8_lossy(&text.stdout);
+    if let Some(text) = pdf_text(&dir, "daily.pdf", &pdf) {
         let a8 = report["summary"]["a8"]["text"].as_str().unwrap();
         assert!(text.contains(&format!("A(8) = {a8} m/s²")), "{text}");
         assert!(text.contains("grinding"));
@@ -615,18 +624,10 @@ async fn session_report_shows_the_latest_model_comparison(app: TestApp) {
 
     let (s, _, _, pdf) = get_bytes(&app, &f.admin, &format!("{base}?format=pdf")).await;
     assert_eq!(s, StatusCode::OK);
-    let file = artefact_dir(&format!("model-{}", app.backend_name())).join("report.pdf");
-    std::fs::write(&file, &pdf).unwrap();
-    if !poppler("pdftotext") {
+    let dir = artefact_dir(&format!("model-{}", app.backend_name()));
+    let Some(text) = pdf_text(&dir, "report.pdf", &pdf) else {
         return;
-    }
-    let text = Command::new("pdftotext")
-        .arg(&file)
-        .arg("-")
-        .output()
-        .unwrap();
-    assert!(text.status.success());
-    let text = String::from_utf8_lossy(&text.stdout);
+    };
     assert!(!text.contains("no model run"));
     assert!(text.contains("natural frequency 1"), "{text}");
     assert!(
