@@ -1,5 +1,7 @@
 //! Uploading a capture to a stream, and downloading its samples.
 
+use std::collections::BTreeMap;
+
 use axum::Json;
 use axum::body::Body;
 use axum::extract::{DefaultBodyLimit, FromRequest, Multipart, Path, Request, State};
@@ -98,6 +100,9 @@ pub struct UploadSummary {
     pub rejected: Vec<RejectedLine>,
     /// All rejected lines, listed or not.
     pub rejected_count: u64,
+    /// All rejected lines per reason (`invalid_number`, `csv_header`, …), listed or
+    /// not; reasons with none are left out. The counts add up to `rejected_count`.
+    pub rejected_by_reason: BTreeMap<String, u64>,
     /// Empty lines skipped.
     pub skipped_count: u64,
     /// Lines in the capture.
@@ -116,6 +121,12 @@ pub struct UploadSummary {
     pub duplicate_samples: usize,
     /// Resolution of the values (m/s²), stored losslessly on this grid.
     pub quantum_m_s2: f64,
+    /// Values on no decimal grid of `quantum_m_s2` (e.g. `1.2246468e-16`), stored as exact f64.
+    pub off_grid_values: u64,
+    /// Decimal mark of the printed values: `point` or `comma`.
+    pub decimal_separator: String,
+    /// CSV field separator: `comma`, `semicolon` or `tab`; absent for the sketch formats.
+    pub field_separator: Option<String>,
     /// Warnings.
     pub warnings: Vec<CaptureWarning>,
     /// Whether the samples were stored (false for `dry_run` or nothing accepted).
@@ -143,6 +154,11 @@ impl UploadSummary {
                 })
                 .collect(),
             rejected_count: c.rejected_count,
+            rejected_by_reason: c
+                .rejected_by_reason
+                .iter()
+                .map(|(reason, count)| (snake(reason), *count))
+                .collect(),
             skipped_count: c.skipped_count,
             lines: c.lines,
             format: c.format.map(snake),
@@ -152,6 +168,9 @@ impl UploadSummary {
             duration_s: c.duration_s,
             duplicate_samples: c.duplicates.samples,
             quantum_m_s2: c.quantum_m_s2,
+            off_grid_values: c.off_grid_values,
+            decimal_separator: snake(c.decimal_separator),
+            field_separator: c.field_separator.map(snake),
             warnings: c
                 .warnings
                 .iter()

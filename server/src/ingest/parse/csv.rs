@@ -6,12 +6,20 @@
 //! or `x` has no declared unit: integer times are taken as `millis()` and
 //! decimal times as seconds, integer axes as counts and decimal axes as m/s²
 //! (the parse result warns that the unit was assumed). Columns other than the
-//! time and the three axes are ignored. Delimiter: `,`, `;` or tab.
+//! time and the three axes are ignored, and so is an unnamed first column:
+//! pandas' `to_csv()` writes its index there (`,t_s,x_m_s2,…`).
+//!
+//! Field separator: `,`, `;` or tab, from the header; fields may be quoted
+//! (`"1.5"`, `"1,5"`). Decimal mark: a point, or a comma as spreadsheets in
+//! most European locales write it (`t_s;x;y;z` / `0,001;-0,12;9,81;1,5E-03`).
+//! The mark is decided by the first row whose fields parse, and holds for
+//! the rows after it; a comma can only be a decimal mark where it does not
+//! separate fields (`;`, tab, or inside quotes).
 
-use super::fields::number_reason;
-use super::number::{Printed, parse_printed};
+use super::fields::{number_reason, split_fields};
+use super::number::{parse_number, parse_printed};
 use super::timebase::DeviceClock;
-use super::{LineKind, PrintedUnit, RejectReason};
+use super::{DecimalSeparator, FieldSeparator, LineKind, PrintedUnit, RejectReason};
 
 /// What a header (or plotter label) names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -74,7 +82,9 @@ pub(crate) fn column_role(name: &str) -> ColumnRole {
 /// The columns of a CSV capture.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct CsvLayout {
-    pub delimiter: char,
+    pub separator: FieldSeparator,
+    /// The decimal mark, once a row has shown it.
+    pub decimal: Option<DecimalSeparator>,
     pub columns: usize,
     pub time: Option<(usize, Option<DeviceClock>)>,
     pub axes: [usize; 3],
@@ -84,20 +94,39 @@ pub(crate) struct CsvLayout {
     pub header: Option<String>,
 }
 
+const SEPARATORS: [FieldSeparator; 3] = [
+    FieldSeparator::Comma,
+    FieldSeparator::Semicolon,
+    FieldSeparator::Tab,
+];
+
 /// Reads a header row. `None` unless it names x, y and z and no field is a number.
 pub(crate) fn parse_header(text: &str) -> Option<CsvLayout> {
-    [',', ';', '\t']
+    // Every axis name has a letter other than the exponent's `e`: rows of
+    // numbers are turned away without splitting them three times.
+    if !text
+        .bytes()
+        .any(|b| b.is_ascii_alphabetic() && !b.eq_ignore_ascii_case(&b'e'))
+    {
+        return None;
+    }
+    SEPARATORS
         .into_iter()
-        .find_map(|delimiter| header_with(text, delimiter))
+        .find_map(|separator| header_with(text, separator))
 }
 
-fn header_with(text: &str, delimiter: char) -> Option<CsvLayout> {
-    let names: Vec<&str> = text.split(delimiter).map(str::trim).collect();
-    if names.len() < 3
-        || names
-            .iter()
-            .any(|n| n.is_empty() || parse_printed(n).is_ok())
-    {
+fn header_with(text: &str, separator: FieldSeparator) -> Option<CsvLayout> {
+    let delimiter = separator.char() as u8;
+    let mut names = Vec::new();
+    for (index, name) in split_fields(text, delimiter).enumerate() {
+        let name = name.trim();
+        // Only pandas' index column may be unnamed.
+        if (name.is_empty() && index > 0) || parse_printed(name).is_ok() {
+            return None;
+        }
+        names.push(name);
+    }
+    if names.len() < 3 {
         return None;
     }
     let mut time = None;
@@ -116,33 +145,41 @@ fn header_with(text: &str, delimiter: char) -> Option<CsvLayout> {
     };
     let unit = x.1.or(y.1).or(z.1);
     Some(CsvLayout {
-        delimiter,
+        separator,
+        decimal: None,
         columns: names.len(),
         time,
         axes: [x.0, y.0, z.0],
         unit,
         assumed: false,
-        header: Some(names.join(&delimiter.to_string())),
+        header: Some(names.join(&separator.char().to_string())),
     })
 }
 
 /// The headerless logger line `millis(),x,y,z`: four comma-separated numbers,
-/// no spaces, the first an integer.
+/// no spaces, the first a non-negative integer.
 pub(crate) fn headerless(text: &str) -> Option<CsvLayout> {
-    let fields: Vec<&str> = text.split(',').collect();
-    let numbers: Option<Vec<Printed>> = fields.iter().map(|f| parse_printed(f).ok()).collect();
-    let numbers = numbers?;
-    (numbers.len() == 4 && numbers[0].is_integer() && numbers[0].mantissa >= 0).then_some(
-        CsvLayout {
-            delimiter: ',',
-            columns: 4,
-            time: Some((0, Some(DeviceClock::Millis))),
-            axes: [1, 2, 3],
-            unit: None,
-            assumed: true,
-            header: None,
-        },
-    )
+    let mut count = 0;
+    for (index, field) in split_fields(text, b',').enumerate() {
+        if field.trim() != field || field.starts_with('"') {
+            return None;
+        }
+        let number = parse_printed(field).ok()?;
+        if index == 0 && !(number.is_integer() && number.value() >= 0.0) {
+            return None;
+        }
+        count += 1;
+    }
+    (count == 4).then_some(CsvLayout {
+        separator: FieldSeparator::Comma,
+        decimal: Some(DecimalSeparator::Point),
+        columns: 4,
+        time: Some((0, Some(DeviceClock::Millis))),
+        axes: [1, 2, 3],
+        unit: None,
+        assumed: true,
+        header: None,
+    })
 }
 
 impl CsvLayout {
@@ -165,31 +202,44 @@ impl CsvLayout {
             }
             return LineKind::Header;
         }
-        let fields: Vec<&str> = text.split(self.delimiter).map(str::trim).collect();
-        if fields.len() < self.columns {
+        // The fields that matter: x, y, z and the time, by column index.
+        let time_index = self.time.map(|(index, _)| index);
+        let mut wanted = [""; 4];
+        let mut count = 0;
+        for (index, field) in split_fields(text, self.separator.char() as u8).enumerate() {
+            if let Some(axis) = self.axes.iter().position(|&a| a == index) {
+                wanted[axis] = field;
+            } else if time_index == Some(index) {
+                wanted[3] = field;
+            }
+            count += 1;
+        }
+        if count < self.columns {
             return LineKind::Reject(RejectReason::MissingField);
         }
-        if fields.len() > self.columns {
+        if count > self.columns {
             return LineKind::Reject(RejectReason::ExtraField);
         }
-        let parse = |index: usize| parse_printed(fields[index]).map_err(number_reason);
-        let axes = match (
-            parse(self.axes[0]),
-            parse(self.axes[1]),
-            parse(self.axes[2]),
-        ) {
+        let mut decimal = self.decimal;
+        let mut parse = |field: &str| {
+            let printed = parse_number(field.as_bytes(), decimal).map_err(number_reason)?;
+            decimal = decimal.or(printed.decimal_mark());
+            Ok::<_, RejectReason>(printed)
+        };
+        let axes = match (parse(wanted[0]), parse(wanted[1]), parse(wanted[2])) {
             (Ok(x), Ok(y), Ok(z)) => [x, y, z],
             (Err(reason), _, _) | (_, Err(reason), _) | (_, _, Err(reason)) => {
                 return LineKind::Reject(reason);
             }
         };
-        let time = match self.time {
-            Some((index, _)) => match parse(index) {
+        let time = match time_index {
+            Some(_) => match parse(wanted[3]) {
                 Ok(t) => Some(t),
                 Err(reason) => return LineKind::Reject(reason),
             },
             None => None,
         };
+        self.decimal = decimal;
         if self.unit.is_none() {
             self.assumed = true;
             self.unit = Some(if axes.iter().all(|a| a.is_integer()) {
@@ -218,7 +268,7 @@ mod tests {
     #[test]
     fn header_suffixes_declare_units() {
         let layout = parse_header("t_us;ax_g;ay_g;az_g;temp").unwrap();
-        assert_eq!(layout.delimiter, ';');
+        assert_eq!(layout.separator, FieldSeparator::Semicolon);
         assert_eq!(layout.time, Some((0, Some(DeviceClock::Micros))));
         assert_eq!(layout.axes, [1, 2, 3]);
         assert_eq!(layout.unit, Some(PrintedUnit::StandardGravity));

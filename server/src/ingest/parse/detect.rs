@@ -12,7 +12,10 @@
 use super::csv::{self, CsvLayout};
 use super::plotter::{self, PlotterLayout};
 use super::timebase::DeviceClock;
-use super::{Format, LineKind, PrintedUnit, adafruit, i2cdevlib, sparkfun, tutorial};
+use super::{
+    DecimalSeparator, FieldSeparator, Format, LineKind, PrintedUnit, adafruit, i2cdevlib, sparkfun,
+    tutorial,
+};
 
 /// Lines examined before the detector is forced to decide.
 pub const DETECTION_WINDOW: usize = 16;
@@ -67,6 +70,22 @@ impl Grammar {
         match self {
             Self::Plotter(layout) => layout.clock(),
             Self::Csv(layout) => layout.clock(),
+            _ => None,
+        }
+    }
+
+    /// The decimal mark of the values (a CSV's is detected from its rows).
+    pub fn decimal_separator(&self) -> DecimalSeparator {
+        match self {
+            Self::Csv(layout) => layout.decimal.unwrap_or_default(),
+            _ => DecimalSeparator::Point,
+        }
+    }
+
+    /// A CSV's field separator.
+    pub fn field_separator(&self) -> Option<FieldSeparator> {
+        match self {
+            Self::Csv(layout) => Some(layout.separator),
             _ => None,
         }
     }

@@ -1,4 +1,4 @@
-//! Field splitting shared by the per-format grammars.
+//! Field splitting shared by the per-format grammars, without allocating.
 
 use super::RejectReason;
 use super::number::{NumberError, Printed, parse_printed};
@@ -11,6 +11,55 @@ pub(crate) fn number_reason(error: NumberError) -> RejectReason {
     }
 }
 
+/// The fields of a delimited line; a delimiter inside double quotes (`"1,5"`)
+/// does not split (RFC 4180, without line breaks inside quotes). Fields keep
+/// their quotes and spaces; the number parser removes them.
+pub(crate) fn split_fields(text: &str, delimiter: u8) -> Fields<'_> {
+    debug_assert!(delimiter.is_ascii() && delimiter != b'"');
+    Fields {
+        rest: Some(text),
+        delimiter,
+    }
+}
+
+/// Iterator of [`split_fields`].
+#[derive(Debug, Clone)]
+pub(crate) struct Fields<'a> {
+    rest: Option<&'a str>,
+    delimiter: u8,
+}
+
+impl<'a> Iterator for Fields<'a> {
+    type Item = &'a str;
+
+    fn next(&mut self) -> Option<&'a str> {
+        let rest = self.rest?;
+        let bytes = rest.as_bytes();
+        let mut from = 0;
+        let mut quoted = false;
+        loop {
+            let found = if quoted {
+                memchr::memchr(b'"', &bytes[from..])
+            } else {
+                memchr::memchr2(self.delimiter, b'"', &bytes[from..])
+            };
+            let Some(offset) = found else {
+                self.rest = None;
+                return Some(rest);
+            };
+            let at = from + offset;
+            if bytes[at] == b'"' {
+                quoted = !quoted;
+                from = at + 1;
+            } else {
+                // The delimiter is ASCII, so both slices end on char boundaries.
+                self.rest = Some(&rest[at + 1..]);
+                return Some(&rest[..at]);
+            }
+        }
+    }
+}
+
 /// Parses `L1 v1 L2 v2 L3 v3 [suffix]` (whitespace-separated tokens), the shape
 /// of the Adafruit and tutorial lines. A truncated line lacks its last tokens
 /// ([`RejectReason::MissingField`]); two lines run together repeat the first
@@ -20,18 +69,25 @@ pub(crate) fn labelled_values(
     labels: &[&str; 3],
     suffix: Option<&str>,
 ) -> Result<[Printed; 3], RejectReason> {
-    let tokens: Vec<&str> = text.split_whitespace().collect();
+    const KEPT: usize = 7;
+    let mut tokens = [""; KEPT];
+    let mut count = 0;
+    let mut first_label_tokens = 0;
+    for token in text.split_whitespace() {
+        if let Some(slot) = tokens.get_mut(count) {
+            *slot = token;
+        }
+        count += 1;
+        first_label_tokens += usize::from(token == labels[0]);
+    }
+    let tokens = &tokens[..count.min(KEPT)];
     if tokens.first() != Some(&labels[0]) {
         return Err(RejectReason::UnrecognisedLine);
     }
-    if tokens.iter().filter(|t| **t == labels[0]).count() > 1 || text.matches(labels[0]).count() > 1
-    {
+    if first_label_tokens > 1 || text.match_indices(labels[0]).nth(1).is_some() {
         return Err(RejectReason::MergedLines);
     }
-    let mut values = [Printed {
-        mantissa: 0,
-        decimals: 0,
-    }; 3];
+    let mut values = [None; 3];
     for (axis, label) in labels.iter().enumerate() {
         match tokens.get(2 * axis) {
             None => return Err(RejectReason::MissingField),
@@ -39,7 +95,7 @@ pub(crate) fn labelled_values(
             Some(_) => {}
         }
         let field = tokens.get(2 * axis + 1).ok_or(RejectReason::MissingField)?;
-        values[axis] = parse_printed(field).map_err(number_reason)?;
+        values[axis] = Some(parse_printed(field).map_err(number_reason)?);
     }
     let expected = match suffix {
         Some(suffix) => match tokens.get(6) {
@@ -49,27 +105,57 @@ pub(crate) fn labelled_values(
         },
         None => 6,
     };
-    if tokens.len() > expected {
+    if count > expected {
         return Err(RejectReason::ExtraField);
     }
-    Ok(values)
+    match values {
+        [Some(x), Some(y), Some(z)] => Ok([x, y, z]),
+        _ => Err(RejectReason::MissingField),
+    }
 }
 
-/// Splits on `delimiter`, trims spaces, and parses exactly `count` numbers.
-pub(crate) fn delimited_values(
+/// Splits on `delimiter`, trims spaces, and parses exactly three numbers.
+pub(crate) fn three_delimited_values(
     text: &str,
-    delimiter: char,
-    count: usize,
-) -> Result<Vec<Printed>, RejectReason> {
-    let fields: Vec<&str> = text.split(delimiter).map(str::trim).collect();
-    if fields.len() < count {
+    delimiter: u8,
+) -> Result<[Printed; 3], RejectReason> {
+    let mut fields = [""; 3];
+    let mut count = 0;
+    for field in split_fields(text, delimiter) {
+        if let Some(slot) = fields.get_mut(count) {
+            *slot = field;
+        }
+        count += 1;
+    }
+    if count < 3 {
         return Err(RejectReason::MissingField);
     }
-    if fields.len() > count {
+    if count > 3 {
         return Err(RejectReason::ExtraField);
     }
-    fields
-        .into_iter()
-        .map(|field| parse_printed(field).map_err(number_reason))
-        .collect()
+    let parse = |field: &str| parse_printed(field).map_err(number_reason);
+    Ok([parse(fields[0])?, parse(fields[1])?, parse(fields[2])?])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn split(text: &str, delimiter: u8) -> Vec<&str> {
+        split_fields(text, delimiter).collect()
+    }
+
+    #[test]
+    fn splits_like_str_split_outside_quotes() {
+        for text in ["", "a", "a,b", ",a,,b,", "1.5, 2 ,3"] {
+            assert_eq!(split(text, b','), text.split(',').collect::<Vec<_>>());
+        }
+        assert_eq!(
+            split("\"1,5\",\"2,0\",3", b','),
+            ["\"1,5\"", "\"2,0\"", "3"]
+        );
+        assert_eq!(split("\"a\"\"b,c\",d", b','), ["\"a\"\"b,c\"", "d"]);
+        assert_eq!(split("\"open,end", b','), ["\"open,end"]);
+        assert_eq!(split("0,1;2;3", b';'), ["0,1", "2", "3"]);
+    }
 }

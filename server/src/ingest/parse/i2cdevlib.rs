@@ -35,24 +35,34 @@ pub(crate) fn classify(text: &str) -> LineKind {
     if strip_prefix_ignore_case(rest.trim_start(), "accel:").is_some() || rest.contains("accel:") {
         return LineKind::Reject(RejectReason::MergedLines);
     }
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    if fields.len() < 3 {
+    let mut fields = [""; 3];
+    let mut count = 0;
+    for field in rest.split_whitespace() {
+        if let Some(slot) = fields.get_mut(count) {
+            *slot = field;
+        }
+        count += 1;
+    }
+    if count < 3 {
         return LineKind::Reject(RejectReason::MissingField);
     }
-    if fields.len() > 3 {
+    if count > 3 {
         return LineKind::Reject(RejectReason::ExtraField);
     }
-    let mut axes = Vec::with_capacity(3);
-    for field in fields {
+    let mut axes = [None; 3];
+    for (axis, field) in axes.iter_mut().zip(fields) {
         match parse_printed(field) {
-            Ok(value) if value.is_integer() => axes.push(value),
+            Ok(value) if value.is_integer() => *axis = Some(value),
             Ok(_) | Err(NumberError::Invalid) => {
                 return LineKind::Reject(RejectReason::InvalidNumber);
             }
             Err(NumberError::NonFinite) => return LineKind::Reject(RejectReason::NonFiniteValue),
         }
     }
-    LineKind::sample([axes[0], axes[1], axes[2]], None)
+    match axes {
+        [Some(x), Some(y), Some(z)] => LineKind::sample([x, y, z], None),
+        _ => LineKind::Reject(RejectReason::MissingField),
+    }
 }
 
 fn strip_prefix_ignore_case<'a>(text: &'a str, prefix: &str) -> Option<&'a str> {

@@ -30,7 +30,10 @@
 //!   is *rejected* with a [`RejectReason`]: banners, CSV headers and `*** … ***`
 //!   events included. `accepted + rejected + skipped = lines`.
 //! - Nothing stops the parse: garbage, NULs, non-UTF-8 bytes, merged or cut
-//!   lines, `nan`/`ovf` are rejected one line at a time.
+//!   lines, `nan`/`ovf` are rejected one line at a time, and every rejected
+//!   line is counted by reason ([`ParsedCapture::rejected_by_reason`]).
+//! - Numbers are read as exporters print them, exponents and decimal commas
+//!   included (`number.rs`); each value is what `str::parse::<f64>` gives.
 //! - A banner or header after samples is a board reset: the time base restarts
 //!   in a new [`Segment`].
 //! - Line 1 of a capture without banner may be the tail of a line (a board that
@@ -53,6 +56,7 @@ mod tutorial;
 #[cfg(test)]
 mod tests;
 
+use std::collections::BTreeMap;
 use std::io::BufRead;
 
 use analysis::units::{STANDARD_GRAVITY_M_S2, SampleRate};
@@ -202,8 +206,42 @@ pub struct ParseOptions {
     pub first_line: FirstLinePolicy,
 }
 
+/// The character between the integer and fraction digits of printed values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DecimalSeparator {
+    /// `9.81`: sketches, C, Python, and spreadsheets in English locales.
+    #[default]
+    Point,
+    /// `9,81`: spreadsheets in most European locales (with `;` or tab between fields).
+    Comma,
+}
+
+/// The character between the fields of a CSV row.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FieldSeparator {
+    /// `,`.
+    Comma,
+    /// `;` (spreadsheets that write a decimal comma).
+    Semicolon,
+    /// Tab.
+    Tab,
+}
+
+impl FieldSeparator {
+    /// The separator character.
+    pub fn char(self) -> char {
+        match self {
+            Self::Comma => ',',
+            Self::Semicolon => ';',
+            Self::Tab => '\t',
+        }
+    }
+}
+
 /// Why a line is not a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RejectReason {
     /// The sketch's startup banner or sensor details (a board (re)start).
@@ -239,6 +277,25 @@ pub enum RejectReason {
 }
 
 impl RejectReason {
+    /// Every reason, in declaration order.
+    pub const ALL: [Self; 15] = [
+        Self::StartupBanner,
+        Self::CsvHeader,
+        Self::SensorEvent,
+        Self::PartialFirstLine,
+        Self::NotText,
+        Self::LineTooLong,
+        Self::UnrecognisedLine,
+        Self::MissingField,
+        Self::ExtraField,
+        Self::MergedLines,
+        Self::InvalidNumber,
+        Self::NonFiniteValue,
+        Self::ValueOutOfRange,
+        Self::TimestampNotMonotonic,
+        Self::FormatNotDetected,
+    ];
+
     /// The reason in words.
     pub fn describe(self) -> &'static str {
         match self {
@@ -399,6 +456,10 @@ pub struct ParsedCapture {
     pub rejected: Vec<Rejected>,
     /// Number of rejected lines, listed or not.
     pub rejected_count: u64,
+    /// Rejected lines per reason, listed or not (reasons with none left out);
+    /// the counts add up to `rejected_count`.
+    #[serde(default)]
+    pub rejected_by_reason: BTreeMap<RejectReason, u64>,
     /// Empty lines (at most [`MAX_LISTED_LINES`] listed).
     pub skipped: Vec<u64>,
     /// Number of empty lines.
@@ -418,9 +479,20 @@ pub struct ParsedCapture {
     pub duplicates: Duplicates,
     /// Continuous stretches (more than one after a board reset).
     pub segments: Vec<Segment>,
-    /// Every value is an integer multiple of this (m/s²): one count, or one unit
-    /// of the last printed decimal.
+    /// Every value on a decimal grid is an integer multiple of this (m/s²): one
+    /// count, or one unit of the finest printed decimal (at most 12 decimals).
     pub quantum_m_s2: f64,
+    /// Axis values on no decimal grid of `quantum_m_s2` (printed with more than
+    /// 12 decimals or 15 significant digits, e.g. `1.2246468e-16`): storage
+    /// keeps them as exact f64.
+    #[serde(default)]
+    pub off_grid_values: u64,
+    /// The decimal mark of the printed values.
+    #[serde(default)]
+    pub decimal_separator: DecimalSeparator,
+    /// The CSV field separator (`None` for the sketch formats).
+    #[serde(default)]
+    pub field_separator: Option<FieldSeparator>,
     /// What the caller should know.
     pub warnings: Vec<Warning>,
 }
@@ -526,12 +598,15 @@ pub struct Parser {
     segments: Vec<Segment>,
     rejected: Vec<Rejected>,
     rejected_count: u64,
+    rejected_by_reason: [u64; RejectReason::ALL.len()],
     skipped: Vec<u64>,
     skipped_count: u64,
-    previous_axes: Option<[Printed; 3]>,
+    previous_axes: Option<[f64; 3]>,
     run_length: usize,
     duplicates: Duplicates,
+    /// Finest grid of the axis values on one (see `number.rs`).
     max_decimals: u8,
+    off_grid_values: u64,
     unterminated_last: bool,
     warnings: Vec<Warning>,
 }
@@ -570,12 +645,14 @@ impl Parser {
             segments: Vec::new(),
             rejected: Vec::new(),
             rejected_count: 0,
+            rejected_by_reason: [0; RejectReason::ALL.len()],
             skipped: Vec::new(),
             skipped_count: 0,
             previous_axes: None,
             run_length: 1,
             duplicates: Duplicates::default(),
             max_decimals: 0,
+            off_grid_values: 0,
             unterminated_last: false,
             warnings,
         }
@@ -613,17 +690,22 @@ impl Parser {
         self.rejected_count
     }
 
-    /// Every value accepted so far is an integer multiple of this (m/s²); it
-    /// only gets finer as more decimals are printed. 1 before detection.
+    /// Rejected lines so far per reason (taken or not), reasons with none left out.
+    pub fn rejected_by_reason(&self) -> BTreeMap<RejectReason, u64> {
+        RejectReason::ALL
+            .into_iter()
+            .zip(self.rejected_by_reason)
+            .filter(|(_, count)| *count > 0)
+            .collect()
+    }
+
+    /// Every value accepted so far on a decimal grid is an integer multiple of
+    /// this (m/s²); it only gets finer as more decimals are printed, down to
+    /// 10^-12 printed units. Values on no grid are counted in
+    /// [`ParsedCapture::off_grid_values`]. 1 before detection.
     pub fn quantum_m_s2(&self) -> f64 {
         match &self.grammar {
-            Some(grammar) => {
-                let factor = self.unit_factor(grammar);
-                match self.units(grammar) {
-                    PrintedUnit::Counts => factor,
-                    _ => factor / 10f64.powi(i32::from(self.max_decimals)),
-                }
-            }
+            Some(grammar) => self.unit_factor(grammar) / 10f64.powi(i32::from(self.max_decimals)),
             None => 1.0,
         }
     }
@@ -893,7 +975,8 @@ impl Parser {
             });
             self.previous_axes = None;
         }
-        if self.previous_axes == Some(sample.axes) {
+        let printed = sample.axes.map(Printed::value);
+        if self.previous_axes == Some(printed) {
             self.duplicates.samples += 1;
             self.run_length += 1;
             if self.run_length == 2 {
@@ -903,12 +986,13 @@ impl Parser {
         } else {
             self.run_length = 1;
         }
-        self.previous_axes = Some(sample.axes);
-        self.max_decimals = sample
-            .axes
-            .iter()
-            .map(|a| a.decimals)
-            .fold(self.max_decimals, u8::max);
+        self.previous_axes = Some(printed);
+        for axis in sample.axes {
+            match axis.grid_decimals() {
+                Some(decimals) => self.max_decimals = self.max_decimals.max(decimals),
+                None => self.off_grid_values += 1,
+            }
+        }
         self.samples.x_m_s2.push(values[0]);
         self.samples.y_m_s2.push(values[1]);
         self.samples.z_m_s2.push(values[2]);
@@ -938,6 +1022,7 @@ impl Parser {
 
     fn reject(&mut self, line: u64, reason: RejectReason, bytes: &[u8]) {
         self.rejected_count += 1;
+        self.rejected_by_reason[reason as usize] += 1;
         if self.rejected.len() < MAX_LISTED_LINES {
             let text: String = String::from_utf8_lossy(bytes)
                 .chars()
@@ -1021,6 +1106,7 @@ impl Parser {
             _ => 0.0,
         };
         self.samples.t_s = resolved.t_s;
+        let rejected_by_reason = self.rejected_by_reason();
         ParsedCapture {
             format: self.grammar.as_ref().map(Grammar::format),
             format_source: match self.options.format {
@@ -1039,6 +1125,7 @@ impl Parser {
             lines: self.splitter.lines(),
             rejected: self.rejected,
             rejected_count: self.rejected_count,
+            rejected_by_reason,
             skipped: self.skipped,
             skipped_count: self.skipped_count,
             time_source: resolved.source,
@@ -1049,6 +1136,12 @@ impl Parser {
             duplicates: self.duplicates,
             segments: self.segments,
             quantum_m_s2,
+            off_grid_values: self.off_grid_values,
+            decimal_separator: self
+                .grammar
+                .as_ref()
+                .map_or(DecimalSeparator::Point, Grammar::decimal_separator),
+            field_separator: self.grammar.as_ref().and_then(Grammar::field_separator),
             warnings,
         }
     }

@@ -1,141 +1,366 @@
-//! Numbers exactly as an Arduino prints them.
+//! Numbers as sketches and exporters print them.
 //!
-//! `Print::print(float)` writes an optional `-`, digits, `.` and a fixed number
-//! of decimals (2 by default), or the words `nan`, `inf`, `ovf`
-//! (`ArduinoCore-avr` `Print.cpp`). `print(int)` writes plain decimal. Keeping
-//! the mantissa and the decimal count lets storage encode the value losslessly.
+//! An Arduino `Print::print(float)` writes an optional `-`, digits, `.` and a
+//! fixed number of decimals (2 by default), or the words `nan`, `inf`, `ovf`
+//! (`ArduinoCore-avr` `Print.cpp`); `print(int)` writes plain decimal. Desktop
+//! exporters add: exponents (C `%e`/`%g`, Python `repr` and so pandas
+//! `to_csv()`, numpy `savetxt`, MATLAB `writematrix`, LabVIEW, Excel
+//! `1,5E-03`), a leading `+`, `.5` and `5.`, surrounding spaces and double
+//! quotes (`"1.5"`), and a decimal comma (spreadsheets in most of Europe).
+//!
+//! The value is exactly what `str::parse::<f64>` gives for the same text once
+//! the quotes and spaces are removed and a decimal comma is made a point: the
+//! grammar is std's (`[+-]digits[.digits][(e|E)[+-]digits]`, at least one
+//! mantissa digit), checked here, and the conversion is fast-float2's, which is
+//! correctly rounded as std's is. `nan`, `inf`, `infinity`, `ovf`, C's
+//! `nan(…)`, MSVC's `1.#INF`/`1.#IND`/`1.#QNAN` and values that overflow f64
+//! are [`NumberError::NonFinite`].
+//!
+//! Beside the value, a number carries its *decimal grid*: `d` such that the
+//! value is an integer of at most [`MAX_GRID_DIGITS`] digits times `10^-d`,
+//! `d ≤` [`MAX_GRID_DECIMALS`], as close to the printed decimals as possible
+//! (`-8.71113e-05` → 10, `10.16` → 2, `1E+03` → 0). Storage uses it to encode
+//! values losslessly as integers; a number without a grid (`1.2246468e-16`,
+//! `0.30000000000000004`) is stored as its exact f64.
 
-/// A decimal number as printed: `mantissa × 10^-decimals`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+use super::DecimalSeparator;
+
+/// Most decimals of a grid: 1e-12 m/s² keeps ±17 g (167 m/s²) below 2^48 grid steps.
+pub(crate) const MAX_GRID_DECIMALS: u8 = 12;
+/// Most significant digits of a grid value: below 2^53, so the integer is exact in an f64.
+pub(crate) const MAX_GRID_DIGITS: i64 = 15;
+
+/// A number as printed: its value, and the decimal grid it lies on, if any.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Printed {
-    pub mantissa: i64,
-    pub decimals: u8,
+    value: f64,
+    grid: Option<u8>,
+    integer: bool,
+    mark: Option<DecimalSeparator>,
 }
 
 /// Why a field is not a number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum NumberError {
-    /// `nan`, `inf` or `ovf`: the sketch printed a non-finite float.
+    /// `nan`, `inf`, `ovf` and the like, or a value beyond the f64 range.
     NonFinite,
-    /// Anything else that is not a plain decimal.
+    /// Anything else that is not a decimal number.
     Invalid,
 }
 
-/// Most digits accepted: 15 keeps every mantissa exact in an f64.
-const MAX_DIGITS: usize = 15;
-
 impl Printed {
-    /// The value as f64.
+    /// The value, as `str::parse::<f64>` gives it.
     pub fn value(self) -> f64 {
-        self.mantissa as f64 / 10f64.powi(i32::from(self.decimals))
+        self.value
     }
 
-    /// True when no decimal point was printed (an `int`).
+    /// True when printed as a plain integer: digits only, no decimal mark or exponent.
     pub fn is_integer(self) -> bool {
-        self.decimals == 0
+        self.integer
+    }
+
+    /// Decimals of the grid the value lies on (see the module docs), `None` when off-grid.
+    pub fn grid_decimals(self) -> Option<u8> {
+        self.grid
+    }
+
+    /// The decimal mark printed, if any.
+    pub fn decimal_mark(self) -> Option<DecimalSeparator> {
+        self.mark
     }
 }
 
-/// Parses one field: optional sign, digits, optional `.` and digits.
+/// Parses one field with a decimal point (the sketch formats).
 pub(crate) fn parse_printed(field: &str) -> Result<Printed, NumberError> {
-    let (negative, body) = match field.as_bytes().first() {
-        Some(b'-') => (true, &field[1..]),
-        Some(b'+') => (false, &field[1..]),
-        _ => (false, field),
+    parse_number(field.as_bytes(), Some(DecimalSeparator::Point))
+}
+
+/// Parses one field; `decimal` is the mark allowed, `None` for either (the
+/// caller learns which from [`Printed::decimal_mark`]).
+pub(crate) fn parse_number(
+    field: &[u8],
+    decimal: Option<DecimalSeparator>,
+) -> Result<Printed, NumberError> {
+    let text = unquote(field.trim_ascii());
+    let (sign_len, body) = match text.first() {
+        Some(b'-' | b'+') => (1, &text[1..]),
+        _ => (0, text),
     };
-    if ["nan", "inf", "ovf"]
-        .iter()
-        .any(|word| body.eq_ignore_ascii_case(word))
-    {
+    if is_non_finite_word(body) {
         return Err(NumberError::NonFinite);
     }
-    let (int_part, frac_part) = match body.split_once('.') {
-        Some((int_part, frac_part)) => (int_part, Some(frac_part)),
-        None => (body, None),
+    let scan = scan(body, decimal).ok_or(NumberError::Invalid)?;
+    let value = match scan.mark {
+        Some(DecimalSeparator::Comma) => {
+            convert_with_point(text, sign_len + scan.mark_at).ok_or(NumberError::Invalid)?
+        }
+        _ => fast_float2::parse::<f64, _>(text).map_err(|_| NumberError::Invalid)?,
     };
-    let frac_part = frac_part.unwrap_or("");
-    let digits = int_part.len() + frac_part.len();
-    let all_digits = int_part
-        .bytes()
-        .chain(frac_part.bytes())
-        .all(|b| b.is_ascii_digit());
-    if digits == 0
-        || digits > MAX_DIGITS
-        || !all_digits
-        || int_part.is_empty() && frac_part.is_empty()
-    {
-        return Err(NumberError::Invalid);
+    if !value.is_finite() {
+        return Err(NumberError::NonFinite);
     }
-    let mut mantissa: i64 = 0;
-    for b in int_part.bytes().chain(frac_part.bytes()) {
-        mantissa = mantissa * 10 + i64::from(b - b'0');
-    }
-    let decimals = u8::try_from(frac_part.len()).map_err(|_| NumberError::Invalid)?;
     Ok(Printed {
-        mantissa: if negative { -mantissa } else { mantissa },
-        decimals,
+        value,
+        grid: scan.grid(),
+        integer: scan.mark.is_none() && !scan.exponent_printed,
+        mark: scan.mark,
     })
+}
+
+/// The field inside one pair of double quotes, trimmed again (`" 1.5 "`).
+fn unquote(text: &[u8]) -> &[u8] {
+    match text {
+        [b'"', inner @ .., b'"'] => inner.trim_ascii(),
+        _ => text,
+    }
+}
+
+fn is_non_finite_word(body: &[u8]) -> bool {
+    const WORDS: [&[u8]; 4] = [b"nan", b"inf", b"infinity", b"ovf"];
+    WORDS.iter().any(|word| body.eq_ignore_ascii_case(word))
+        // C99 `nan(n-char-sequence)`, MSVC `-nan(ind)`.
+        || body.len() > 4 && body[..4].eq_ignore_ascii_case(b"nan(") && body.ends_with(b")")
+        // MSVC before 2015: `1.#INF`, `-1.#IND`, `1.#QNAN`, `1.#SNAN` (with digits after).
+        || body.starts_with(b"1.#")
+}
+
+/// What the syntax check learnt about a number.
+struct Scan {
+    /// Significant digits, without leading and trailing zeros (0 for a zero value).
+    significant: i64,
+    /// Zeros after the last non-zero digit.
+    trailing_zeros: i64,
+    /// Printed decimals: fraction digits minus the exponent (may be negative).
+    decimals: i64,
+    mark: Option<DecimalSeparator>,
+    /// Index of the decimal mark in the body.
+    mark_at: usize,
+    exponent_printed: bool,
+}
+
+impl Scan {
+    /// The grid closest to the printed decimals on which the value is an
+    /// integer of at most [`MAX_GRID_DIGITS`] digits, at most [`MAX_GRID_DECIMALS`].
+    fn grid(&self) -> Option<u8> {
+        let max = i64::from(MAX_GRID_DECIMALS);
+        if self.significant == 0 {
+            return u8::try_from(self.decimals.clamp(0, max)).ok();
+        }
+        // value = m × 10^(z − d) with m of s digits; on grid g it is m × 10^(z − d + g).
+        let finest = (self.decimals - self.trailing_zeros).max(0);
+        let coarsest_fit = MAX_GRID_DIGITS - self.significant - self.trailing_zeros + self.decimals;
+        let grid = self.decimals.clamp(0, max).min(coarsest_fit);
+        if grid >= finest {
+            u8::try_from(grid).ok()
+        } else {
+            None
+        }
+    }
+}
+
+/// Checks std's float grammar on the unsigned body; `None` if it is not a number.
+fn scan(body: &[u8], decimal: Option<DecimalSeparator>) -> Option<Scan> {
+    let mut scan = Scan {
+        significant: 0,
+        trailing_zeros: 0,
+        decimals: 0,
+        mark: None,
+        mark_at: 0,
+        exponent_printed: false,
+    };
+    let mut digits = 0usize;
+    let mut fraction_digits: i64 = 0;
+    let mut i = 0;
+    while i < body.len() {
+        let b = body[i];
+        match b {
+            b'0'..=b'9' => {
+                digits += 1;
+                if scan.mark.is_some() {
+                    fraction_digits += 1;
+                }
+                if b == b'0' {
+                    if scan.significant > 0 {
+                        scan.trailing_zeros += 1;
+                    }
+                } else {
+                    scan.significant += scan.trailing_zeros + 1;
+                    scan.trailing_zeros = 0;
+                }
+            }
+            b'.' | b',' if scan.mark.is_none() => {
+                let mark = if b == b'.' {
+                    DecimalSeparator::Point
+                } else {
+                    DecimalSeparator::Comma
+                };
+                if decimal.is_some_and(|allowed| allowed != mark) {
+                    return None;
+                }
+                scan.mark = Some(mark);
+                scan.mark_at = i;
+            }
+            b'e' | b'E' => break,
+            _ => return None,
+        }
+        i += 1;
+    }
+    if digits == 0 {
+        return None;
+    }
+    let mut exponent: i64 = 0;
+    if i < body.len() {
+        scan.exponent_printed = true;
+        let rest = &body[i + 1..];
+        let (negative, exponent_digits) = match rest.first() {
+            Some(b'-') => (true, &rest[1..]),
+            Some(b'+') => (false, &rest[1..]),
+            _ => (false, rest),
+        };
+        if exponent_digits.is_empty() || !exponent_digits.iter().all(u8::is_ascii_digit) {
+            return None;
+        }
+        // Saturating: anything past ±10^6 is 0 or overflow for an f64 anyway.
+        for &d in exponent_digits {
+            exponent = (exponent * 10 + i64::from(d - b'0')).min(1_000_000);
+        }
+        if negative {
+            exponent = -exponent;
+        }
+    }
+    scan.decimals = fraction_digits - exponent;
+    Some(scan)
+}
+
+/// Converts `text` with the decimal comma at `comma_at` replaced by a point.
+fn convert_with_point(text: &[u8], comma_at: usize) -> Option<f64> {
+    const STACK: usize = 64;
+    let mut stack = [0u8; STACK];
+    let mut heap = Vec::new();
+    let buffer: &mut [u8] = if text.len() <= STACK {
+        &mut stack[..text.len()]
+    } else {
+        heap.resize(text.len(), 0);
+        &mut heap
+    };
+    buffer.copy_from_slice(text);
+    buffer[comma_at] = b'.';
+    fast_float2::parse::<f64, _>(&*buffer).ok()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn value(text: &str) -> f64 {
+        parse_printed(text).unwrap().value()
+    }
+
+    fn grid(text: &str) -> Option<u8> {
+        parse_printed(text).unwrap().grid_decimals()
+    }
+
     #[test]
     fn parses_what_print_writes() {
+        assert_eq!(value("10.16"), 10.16);
+        assert_eq!(grid("10.16"), Some(2));
+        assert_eq!(value("-0.00").to_bits(), (-0.0f64).to_bits());
+        assert_eq!(grid("-0.00"), Some(2));
+        assert_eq!(value("-107"), -107.0);
+        assert!(parse_printed("-107").unwrap().is_integer());
+        assert!(!parse_printed("1.0").unwrap().is_integer());
+        assert!(!parse_printed("1e3").unwrap().is_integer());
+        assert_eq!(value("+3"), 3.0);
+        assert_eq!(value(".5"), 0.5);
+        assert_eq!(value("5."), 5.0);
+    }
+
+    #[test]
+    fn exporter_syntax_is_std_syntax() {
+        for text in [
+            "1e-5",
+            "1E+03",
+            "-8.7e-05",
+            "-8.71113e-05",
+            "1.2246468e-16",
+            "+.5e1",
+            "1.e5",
+            "0.30000000000000004",
+            "1e-400",
+            "123456789012345678901234567890",
+        ] {
+            assert_eq!(
+                value(text).to_bits(),
+                text.parse::<f64>().unwrap().to_bits(),
+                "{text}"
+            );
+        }
+        assert_eq!(value("  \"1.5\"  "), 1.5);
+        assert_eq!(value("\" -2.25 \""), -2.25);
+    }
+
+    #[test]
+    fn grids_follow_the_printed_decimals() {
+        assert_eq!(grid("-8.71113e-05"), Some(10));
+        assert_eq!(grid("1.5E-03"), Some(4));
+        assert_eq!(grid("1E+03"), Some(0));
+        assert_eq!(grid("9.810000000000000"), Some(12));
+        assert_eq!(grid("0.000000000000"), Some(12));
+        assert_eq!(grid("1.2246468e-16"), None);
+        assert_eq!(grid("0.30000000000000004"), None);
+        assert_eq!(grid("1234567890123456"), None);
+        assert_eq!(grid("123456789012345"), Some(0));
+    }
+
+    #[test]
+    fn decimal_comma_only_where_allowed() {
+        let comma = Some(DecimalSeparator::Comma);
+        let parsed = parse_number(b"-0,12", comma).unwrap();
+        assert_eq!(parsed.value(), -0.12);
+        assert_eq!(parsed.grid_decimals(), Some(2));
+        assert_eq!(parse_number(b"1,5E-03", comma).unwrap().value(), 1.5e-3);
+        assert_eq!(parse_number(b"\"9,81\"", None).unwrap().value(), 9.81);
         assert_eq!(
-            parse_printed("10.16"),
-            Ok(Printed {
-                mantissa: 1016,
-                decimals: 2
-            })
+            parse_number(b"9,81", None).unwrap().decimal_mark(),
+            Some(DecimalSeparator::Comma)
         );
         assert_eq!(
-            parse_printed("-0.00"),
-            Ok(Printed {
-                mantissa: 0,
-                decimals: 2
-            })
+            parse_number(b"1.5", comma),
+            Err(NumberError::Invalid),
+            "a point where a comma is the mark"
         );
+        assert_eq!(parse_printed("1,5"), Err(NumberError::Invalid));
+        assert_eq!(parse_number(b"1,5,0", None), Err(NumberError::Invalid));
+        let long = format!("0,{}", "1".repeat(100));
         assert_eq!(
-            parse_printed("-107"),
-            Ok(Printed {
-                mantissa: -107,
-                decimals: 0
-            })
-        );
-        assert_eq!(
-            parse_printed("+3"),
-            Ok(Printed {
-                mantissa: 3,
-                decimals: 0
-            })
-        );
-        assert_eq!(
-            parse_printed(".5"),
-            Ok(Printed {
-                mantissa: 5,
-                decimals: 1
-            })
+            parse_number(long.as_bytes(), comma).unwrap().value(),
+            long.replace(',', ".").parse::<f64>().unwrap()
         );
     }
 
     #[test]
-    fn words_are_non_finite_and_junk_is_invalid() {
-        for word in ["nan", "inf", "-inf", "ovf", "NaN"] {
+    fn words_and_overflow_are_non_finite_and_junk_is_invalid() {
+        for word in [
+            "nan",
+            "inf",
+            "-inf",
+            "+Infinity",
+            "ovf",
+            "NaN",
+            "-nan(ind)",
+            "1.#INF",
+            "-1.#IND",
+            "1e400",
+            "-1e999999999",
+        ] {
             assert_eq!(parse_printed(word), Err(NumberError::NonFinite), "{word}");
         }
         for junk in [
-            "",
-            "-",
-            ".",
-            "1.2.3",
-            "1e3",
-            "12a",
-            "1 2",
-            "9999999999999999",
+            "", "-", "+", ".", "1.2.3", "e3", "1e", "1e+", "12a", "1 2", "0x10", "1_000", "--1",
+            "\"", "\"\"", "1d3",
         ] {
             assert_eq!(parse_printed(junk), Err(NumberError::Invalid), "{junk:?}");
+            assert!(junk.trim_matches('"').parse::<f64>().is_err(), "{junk:?}");
         }
     }
 }

@@ -25,15 +25,13 @@ pub(crate) struct PlotterLayout {
     pub assumed: bool,
 }
 
-fn parts(text: &str) -> Vec<&str> {
-    text.split([',', ' ', '\t'])
-        .filter(|p| !p.is_empty())
-        .collect()
+fn parts(text: &str) -> impl Iterator<Item = &str> + Clone {
+    text.split([',', ' ', '\t']).filter(|p| !p.is_empty())
 }
 
 /// The layout a line implies, if it is a plotter line with x, y, z.
 pub(crate) fn layout_of(text: &str) -> Option<PlotterLayout> {
-    let parts = parts(text);
+    let parts: Vec<&str> = parts(text).collect();
     if parts.iter().all(|p| parse_printed(p).is_ok()) {
         return (parts.len() == 3).then(|| PlotterLayout {
             labels: Vec::new(),
@@ -93,34 +91,47 @@ impl PlotterLayout {
 
     /// Classifies one line against this layout.
     pub fn classify(&mut self, text: &str) -> LineKind {
-        let parts = parts(text);
         let expected = if self.labels.is_empty() {
             3
         } else {
             self.labels.len()
         };
-        let mut values: Vec<Printed> = Vec::with_capacity(parts.len());
+        let time_index = self.time.map(|(index, _)| index);
+        // x, y, z and the time, by part index.
+        let mut wanted: [Option<Printed>; 4] = [None; 4];
+        let mut keep = |index: usize, value: Printed| {
+            if let Some(axis) = self.axes.iter().position(|&a| a == index) {
+                wanted[axis] = Some(value);
+            } else if time_index == Some(index) {
+                wanted[3] = Some(value);
+            }
+        };
+        let mut count = 0;
         if self.labels.is_empty() {
-            for part in &parts {
+            for part in parts(text) {
                 match parse_printed(part) {
-                    Ok(value) => values.push(value),
-                    Err(error) if part.contains(':') => {
-                        let _ = error;
+                    Ok(value) => keep(count, value),
+                    Err(_) if part.contains(':') => {
                         return LineKind::Reject(RejectReason::UnrecognisedLine);
                     }
                     Err(error) => return LineKind::Reject(number_reason(error)),
                 }
+                count += 1;
             }
         } else {
-            let first = &self.labels[0];
-            let repeats = parts
-                .iter()
+            let first = self.labels[0].as_str();
+            let repeats = parts(text)
                 .filter(|p| p.split_once(':').is_some_and(|(l, _)| l == first))
                 .count();
-            if repeats > 1 || text.matches(&format!("{first}:")).count() > 1 {
+            let printed_twice = text
+                .match_indices(first)
+                .filter(|(at, _)| text.as_bytes().get(at + first.len()) == Some(&b':'))
+                .nth(1)
+                .is_some();
+            if repeats > 1 || printed_twice {
                 return LineKind::Reject(RejectReason::MergedLines);
             }
-            for (index, part) in parts.iter().enumerate() {
+            for (index, part) in parts(text).enumerate() {
                 let Some((label, value)) = part.split_once(':') else {
                     return LineKind::Reject(RejectReason::UnrecognisedLine);
                 };
@@ -128,22 +139,22 @@ impl PlotterLayout {
                     return LineKind::Reject(RejectReason::UnrecognisedLine);
                 }
                 match parse_printed(value) {
-                    Ok(value) => values.push(value),
+                    Ok(value) => keep(index, value),
                     Err(error) => return LineKind::Reject(number_reason(error)),
                 }
+                count += 1;
             }
         }
-        if values.len() < expected {
+        if count < expected {
             return LineKind::Reject(RejectReason::MissingField);
         }
-        if values.len() > expected {
+        if count > expected {
             return LineKind::Reject(RejectReason::ExtraField);
         }
-        let axes = [
-            values[self.axes[0]],
-            values[self.axes[1]],
-            values[self.axes[2]],
-        ];
+        let [Some(x), Some(y), Some(z), time] = wanted else {
+            return LineKind::Reject(RejectReason::MissingField);
+        };
+        let axes = [x, y, z];
         if self.unit.is_none() {
             self.assumed = true;
             self.unit = Some(if axes.iter().all(|a| a.is_integer()) {
@@ -152,7 +163,7 @@ impl PlotterLayout {
                 PrintedUnit::MetresPerSecondSquared
             });
         }
-        LineKind::sample(axes, self.time.map(|(index, _)| values[index]))
+        LineKind::sample(axes, time)
     }
 }
 

@@ -9,7 +9,7 @@
 //! FULL_RES at 0, so the example's default scale is 10-bit ±16 g (32 LSB/g).
 //! Interrupt messages `*** TAP ***` etc. are events (formats.md §2).
 
-use super::fields::delimited_values;
+use super::fields::three_delimited_values;
 use super::{LineKind, RejectReason};
 
 /// True for the example's startup banner.
@@ -25,10 +25,8 @@ pub(crate) fn classify(text: &str) -> LineKind {
     if !text.contains(", ") {
         return LineKind::Reject(RejectReason::UnrecognisedLine);
     }
-    match delimited_values(text, ',', 3) {
-        Ok(values) if values.iter().all(|v| v.is_integer()) => {
-            LineKind::sample([values[0], values[1], values[2]], None)
-        }
+    match three_delimited_values(text, b',') {
+        Ok(values) if values.iter().all(|v| v.is_integer()) => LineKind::sample(values, None),
         Ok(_) => LineKind::Reject(RejectReason::InvalidNumber),
         Err(reason) => LineKind::Reject(reason),
     }

@@ -457,3 +457,62 @@ fn take_samples_carries_the_device_clock() {
     assert!((device[19] - device[0] - 0.095).abs() < 1e-9, "{device:?}");
     assert!(parser.take_samples().is_empty());
 }
+
+#[path = "../../../tests/support/printed_floats.rs"]
+mod printed_floats;
+
+mod numbers_as_printed {
+    use super::printed_floats::all_printings;
+    use crate::ingest::parse::DecimalSeparator;
+    use crate::ingest::parse::number::{NumberError, parse_number, parse_printed};
+    use proptest::prelude::*;
+
+    fn check(value: f64) -> Result<(), TestCaseError> {
+        for text in all_printings(value) {
+            let expected = text.parse::<f64>().expect("std parses what Rust prints");
+            let got = parse_printed(&text);
+            prop_assert_eq!(
+                got.map(|p| p.value().to_bits()),
+                Ok(expected.to_bits()),
+                "{}",
+                text
+            );
+            // The same text with a decimal comma, quoted and padded as a spreadsheet writes it.
+            let comma = format!(" \"{}\" ", text.replace('.', ","));
+            let got = parse_number(comma.as_bytes(), Some(DecimalSeparator::Comma));
+            prop_assert_eq!(
+                got.map(|p| p.value().to_bits()),
+                Ok(expected.to_bits()),
+                "{}",
+                comma
+            );
+        }
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 2048, ..ProptestConfig::default() })]
+
+        /// Any finite f64 (subnormals and extremes included), printed by Rust
+        /// `{}`/`{:e}`, C `%e`/`%g`/`%.6g`/`%.9g`/`%.17g` and Python `repr`.
+        #[test]
+        fn every_printed_f64_parses_as_std_does(bits in any::<u64>()) {
+            let value = f64::from_bits(bits);
+            prop_assume!(value.is_finite());
+            check(value)?;
+        }
+
+        /// Values in the range a capture holds, where grids matter.
+        #[test]
+        fn printed_accelerations_parse_as_std_does(value in -200.0f64..200.0, scale in -20i32..3) {
+            check(value * 10f64.powi(scale))?;
+        }
+    }
+
+    #[test]
+    fn the_words_are_not_values() {
+        for word in ["nan", "-nan", "inf", "-inf", "infinity", "ovf", "1e309"] {
+            assert_eq!(parse_printed(word), Err(NumberError::NonFinite), "{word}");
+        }
+    }
+}
