@@ -21,6 +21,7 @@
 //! - [`modal`]: linear n-DOF models, natural frequencies, FRF, time response, fits.
 //! - [`anthropometry`]: segment parameters from body mass (regression tables).
 //! - [`calibration`]: six-position (tumble) calibration of a triaxial accelerometer.
+//! - [`timebase`]: sample times to contiguous segments on uniform grids (pauses, resets, jitter).
 //! - [`decimate`]: min/max decimation for plots.
 
 #![warn(missing_docs)]
@@ -33,6 +34,7 @@ pub mod exposure;
 pub mod modal;
 pub mod signal;
 pub mod spectrum;
+pub mod timebase;
 pub mod units;
 pub mod weighting;
 

@@ -791,10 +791,19 @@ fn exposure_document_has_the_design_names() {
             "a_hv_m_s2",
             "daily",
             "warnings",
-            "method"
+            "method",
+            "segments"
         ])
     );
     assert_eq!(json["kind"], "hand-arm");
+    for segment in json["segments"].as_array().expect("segments") {
+        for name in ["start_s", "duration_s", "samples", "sample_rate_hz"] {
+            assert!(
+                segment.get(name).is_some(),
+                "segment lacks {name}: {segment}"
+            );
+        }
+    }
     assert_eq!(keys(&json["axes"]), sorted(&["x", "y", "z"]));
     for axis in ["x", "y", "z"] {
         let needed = [

@@ -3,51 +3,207 @@
 //! their parameters, input hash and software version, so the same question asked
 //! again is answered from the store (and a report can be recomputed).
 
-use analysis::exposure::{AssessOptions, ExposureAssessment, ExposureKind, RunningRms};
+use analysis::exposure::{
+    AssessOptions, ClippingCount, ExposureAssessment, ExposureKind, RunningRms, RunningRmsHistory,
+};
 use analysis::signal::Triaxial;
-use analysis::spectrum::{SpectrumPlanner, ThirdOctaveConfig, WelchConfig};
+use analysis::spectrum::{Psd, SpectrumPlanner, ThirdOctaveConfig, WelchConfig};
+use analysis::timebase::{SegmentPlan, plan_segments};
 use analysis::units::SampleRate;
 use serde::Serialize;
 
+use crate::domain::Calibration;
 use crate::store::SampleBlock;
 
 /// Software version written into every stored result.
 pub const SOFTWARE_VERSION: &str = env!("CARGO_PKG_VERSION");
 
-/// A block as a uniformly sampled triaxial record at `sample_rate_hz`.
-pub fn triaxial(block: &SampleBlock, sample_rate_hz: f64) -> Result<Triaxial, analysis::Error> {
-    Triaxial::new(
-        block.x_m_s2.clone(),
-        block.y_m_s2.clone(),
-        block.z_m_s2.clone(),
-        SampleRate::new(sample_rate_hz)?,
-    )
+/// A capture or a stored stream as every analysis reads it: the calibrated samples,
+/// their segments ([`analysis::timebase`]) and the clipping counted on the values as
+/// received. `vibrolab analyze` and the stored analyses both build one, so one file
+/// gets one verdict.
+#[derive(Debug, Clone)]
+pub struct Measurement {
+    /// Calibrated samples, with their times.
+    pub block: SampleBlock,
+    /// The contiguous segments and their fitted rates.
+    pub plan: SegmentPlan,
+    /// Samples at the sensor's range, counted before calibration.
+    pub clipping: Option<ClippingCount>,
 }
 
-/// The sample rate of a stored block: measured from its timestamps (n − 1 intervals),
-/// else the nominal rate.
-pub fn measured_rate_hz(block: &SampleBlock, nominal_hz: f64) -> f64 {
-    match (block.t_s.first(), block.t_s.last()) {
-        (Some(a), Some(b)) if block.len() > 1 && b > a => (block.len() - 1) as f64 / (b - a),
-        _ => nominal_hz,
+impl Measurement {
+    /// Segments `raw` by its times (or takes it as one segment at `nominal_hz` when it
+    /// has none), counts clipping against `range_m_s2` on the raw values, then
+    /// applies `calibration`.
+    ///
+    /// # Errors
+    /// [`analysis::Error`] naming `t_s` (frozen or non-finite times) or
+    /// `sample_rate_hz` (no times and no usable nominal rate).
+    pub fn new(
+        mut raw: SampleBlock,
+        calibration: Option<&Calibration>,
+        nominal_hz: Option<f64>,
+        range_m_s2: Option<f64>,
+    ) -> Result<Self, analysis::Error> {
+        let plan = if raw.t_s.len() == raw.len() && raw.len() >= 2 {
+            plan_segments(&raw.t_s)?
+        } else {
+            let rate = SampleRate::new(nominal_hz.unwrap_or(f64::NAN))?;
+            SegmentPlan::uniform(raw.len(), rate.hz())
+        };
+        let clipping = range_m_s2.map(|r| analysis::exposure::count_clipping(raw.axes(), r));
+        if let Some(c) = calibration {
+            crate::calibration::apply(&mut raw, c);
+        }
+        Ok(Self {
+            block: raw,
+            plan,
+            clipping,
+        })
+    }
+
+    /// The fitted rate of the longest segment, Hz (the document's `sample_rate_hz`).
+    pub fn sample_rate_hz(&self) -> f64 {
+        self.plan.longest().map_or(f64::NAN, |s| s.sample_rate_hz)
+    }
+
+    /// Each segment with at least `min_samples` grid samples, as a uniform record.
+    pub fn segment_records(
+        &self,
+        min_samples: usize,
+    ) -> impl Iterator<Item = Result<Triaxial, analysis::Error>> + '_ {
+        self.plan
+            .segments
+            .iter()
+            .filter(move |s| s.samples >= min_samples)
+            .map(|s| {
+                let [x, y, z] = self.block.axes();
+                Triaxial::new(
+                    s.gridded(x)?,
+                    s.gridded(y)?,
+                    s.gridded(z)?,
+                    SampleRate::new(s.sample_rate_hz)?,
+                )
+            })
+    }
+
+    /// The samples of the segments, on their grids, end to end (for charts and
+    /// downloads that show the record; analyses use the segments).
+    pub fn longest_record(&self) -> Result<Triaxial, analysis::Error> {
+        let Some(longest) = self.plan.longest() else {
+            return Err(analysis::Error::InsufficientData {
+                parameter: "record".into(),
+                needed: 1,
+                got: 0,
+            });
+        };
+        let [x, y, z] = self.block.axes();
+        Triaxial::new(
+            longest.gridded(x)?,
+            longest.gridded(y)?,
+            longest.gridded(z)?,
+            SampleRate::new(longest.sample_rate_hz)?,
+        )
     }
 }
 
-/// The exposure document of one record.
-pub fn exposure(
-    record: &Triaxial,
-    kind: ExposureKind,
-    exposure_hours: f64,
-    running_rms: RunningRms,
-    range_m_s2: Option<f64>,
-) -> Result<ExposureAssessment, analysis::Error> {
-    let options = AssessOptions {
-        running_rms,
-        range_m_s2,
+/// How an exposure is computed, beyond its kind and exposure time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExposureChoices {
+    /// Linear or exponential running r.m.s. for MTVV.
+    pub running_rms: RunningRms,
+    /// Seconds left out at the start of every segment (settled start).
+    pub exclude_start_s: f64,
+}
+
+impl Default for ExposureChoices {
+    fn default() -> Self {
+        Self {
+            running_rms: RunningRms::Linear,
+            exclude_start_s: 0.0,
+        }
+    }
+}
+
+fn assess_options(m: &Measurement, choices: ExposureChoices) -> AssessOptions {
+    AssessOptions {
+        running_rms: choices.running_rms,
+        exclude_start_s: choices.exclude_start_s,
+        clipping: m.clipping,
         software_version: SOFTWARE_VERSION.into(),
         ..Default::default()
-    };
-    analysis::exposure::assess(record, kind, exposure_hours, &options)
+    }
+}
+
+/// The exposure document of a measurement.
+pub fn exposure(
+    m: &Measurement,
+    kind: ExposureKind,
+    exposure_hours: f64,
+    choices: ExposureChoices,
+) -> Result<ExposureAssessment, analysis::Error> {
+    analysis::exposure::assess_segments(
+        &m.plan,
+        m.block.axes(),
+        kind,
+        exposure_hours,
+        &assess_options(m, choices),
+    )
+}
+
+/// The weighted running r.m.s. whose maximum is the exposure's MTVV (the report's chart).
+pub fn running_rms(
+    m: &Measurement,
+    kind: ExposureKind,
+    choices: ExposureChoices,
+) -> Result<RunningRmsHistory, analysis::Error> {
+    analysis::exposure::running_rms_history(
+        &m.plan,
+        m.block.axes(),
+        kind,
+        &assess_options(m, choices),
+    )
+}
+
+/// Welch PSDs of x, y, z averaged over the segments long enough for one Welch
+/// segment and within 1 % of the longest one's rate (each weighted by its count
+/// of averaged Welch segments, so the result is the Welch estimate over all of
+/// them; no Welch segment spans a gap).
+fn welch_over_segments(
+    m: &Measurement,
+    config: &WelchConfig,
+) -> Result<(f64, [Psd; 3]), analysis::Error> {
+    let rate = m.sample_rate_hz();
+    let mut planner = SpectrumPlanner::new();
+    let mut total: Option<[Psd; 3]> = None;
+    for record in m.segment_records(config.segment_len) {
+        let record = record?;
+        if (record.sample_rate.hz() / rate - 1.0).abs() > 0.01 {
+            continue;
+        }
+        let psds = analysis::spectrum::welch_triaxial(&mut planner, &record, config)?;
+        total = Some(match total {
+            None => psds,
+            Some(mut acc) => {
+                for (a, p) in acc.iter_mut().zip(psds) {
+                    let (na, np) = (a.segments as f64, p.segments as f64);
+                    for (v, w) in a.psd_m2_s4_hz.iter_mut().zip(&p.psd_m2_s4_hz) {
+                        *v = (*v * na + w * np) / (na + np);
+                    }
+                    a.segments += p.segments;
+                }
+                acc
+            }
+        });
+    }
+    total
+        .map(|t| (rate, t))
+        .ok_or(analysis::Error::InsufficientData {
+            parameter: "segment_len".into(),
+            needed: config.segment_len,
+            got: m.plan.longest().map_or(0, |s| s.samples),
+        })
 }
 
 /// One axis's Welch PSD and its highest peaks.
@@ -85,13 +241,12 @@ pub struct StreamSpectrum {
 
 /// Welch PSD (Hann, 50 % overlap, constant detrend) and peaks of each axis.
 pub fn spectrum(
-    record: &Triaxial,
+    m: &Measurement,
     segment_len: usize,
     peaks: usize,
 ) -> Result<StreamSpectrum, analysis::Error> {
     let config = WelchConfig::hann(segment_len);
-    let mut planner = SpectrumPlanner::new();
-    let [px, py, pz] = analysis::spectrum::welch_triaxial(&mut planner, record, &config)?;
+    let (rate, [px, py, pz]) = welch_over_segments(m, &config)?;
     let axis = |p: analysis::spectrum::Psd| -> Result<AxisSpectrum, analysis::Error> {
         let peaks = p.peaks(peaks)?;
         Ok(AxisSpectrum {
@@ -102,7 +257,7 @@ pub fn spectrum(
     };
     let (df_hz, segments) = (px.df_hz, px.segments);
     Ok(StreamSpectrum {
-        sample_rate_hz: record.sample_rate.hz(),
+        sample_rate_hz: rate,
         df_hz,
         segments,
         segment_len,
@@ -133,22 +288,21 @@ pub struct StreamThirdOctave {
 
 /// One-third-octave bands from `min_hz` to `max_hz` (clipped below Nyquist).
 pub fn third_octave(
-    record: &Triaxial,
+    m: &Measurement,
     segment_len: usize,
     min_hz: f64,
     max_hz: f64,
 ) -> Result<StreamThirdOctave, analysis::Error> {
     let config = WelchConfig::hann(segment_len);
-    let mut planner = SpectrumPlanner::new();
-    let [px, py, pz] = analysis::spectrum::welch_triaxial(&mut planner, record, &config)?;
-    let max_hz = max_hz.min(record.sample_rate.hz() / 2.0 / 10f64.powf(0.05) * 0.999);
+    let (rate, [px, py, pz]) = welch_over_segments(m, &config)?;
+    let max_hz = max_hz.min(rate / 2.0 / 10f64.powf(0.05) * 0.999);
     let bands = ThirdOctaveConfig {
         min_hz,
         max_hz,
         ..Default::default()
     };
     Ok(StreamThirdOctave {
-        sample_rate_hz: record.sample_rate.hz(),
+        sample_rate_hz: rate,
         segment_len,
         x: analysis::spectrum::third_octave(&px, &bands)?,
         y: analysis::spectrum::third_octave(&py, &bands)?,
@@ -156,37 +310,125 @@ pub fn third_octave(
     })
 }
 
-/// Aligns two streams recorded on one clock: the samples of each in their common
-/// time span, trimmed to equal length. Both must share a sample rate (within 1 %).
-pub fn align(
-    a: &SampleBlock,
-    a_rate: f64,
-    b: &SampleBlock,
-    b_rate: f64,
-) -> Result<(SampleBlock, SampleBlock, f64), analysis::Error> {
-    if (a_rate - b_rate).abs() > 0.01 * a_rate.max(b_rate) {
-        return Err(analysis::Error::invalid(
-            "output",
-            format!("sample rates differ ({a_rate:.1} Hz and {b_rate:.1} Hz); resample first"),
-        ));
-    }
-    let (Some(a0), Some(b0), Some(a1), Some(b1)) =
-        (a.t_start_s(), b.t_start_s(), a.t_end_s(), b.t_end_s())
-    else {
+/// Largest relative difference of two streams' fitted rates that resampling onto
+/// one grid is trusted to correct; beyond it the two were not sampled as declared.
+pub const MAX_RATE_MISMATCH_REL: f64 = 0.05;
+
+/// Two streams on one time base: the longest segment of `input` and the same span
+/// of `output`, `output` resampled by its fitted sample times onto `input`'s grid
+/// (linear interpolation), so that two boards whose rates differ (two crystals, or
+/// a declared rate that is not the real one) are compared sample for sample. Both
+/// streams' times must be on one clock (host arrival times, or a shared one).
+/// Returns (input axis, output axis, rate, relative rate mismatch corrected).
+///
+/// # Errors
+/// `output` when the rates differ by more than [`MAX_RATE_MISMATCH_REL`] or the
+/// streams do not overlap in time.
+pub fn common_grid(
+    input: &Measurement,
+    output: &Measurement,
+    axis: usize,
+) -> Result<(Vec<f64>, Vec<f64>, f64, f64), analysis::Error> {
+    let (Some(a), Some(b)) = (input.plan.longest(), output.plan.longest()) else {
         return Err(analysis::Error::InsufficientData {
             parameter: "input".into(),
             needed: 2,
             got: 0,
         });
     };
-    let (from, to) = (a0.max(b0), a1.min(b1));
-    if to <= from {
+    let mismatch = a.sample_rate_hz / b.sample_rate_hz - 1.0;
+    if mismatch.abs() > MAX_RATE_MISMATCH_REL {
+        return Err(analysis::Error::invalid(
+            "output",
+            format!(
+                "the streams' measured rates differ by {:.1} % ({:.3} Hz and {:.3} Hz): more than a clock \
+                 mismatch; check the declared rates",
+                100.0 * mismatch.abs(),
+                a.sample_rate_hz,
+                b.sample_rate_hz
+            ),
+        ));
+    }
+    let xa = a.gridded(input.block.axes()[axis])?;
+    // The output's samples at its fitted times, over every segment of it.
+    let mut out_t = Vec::new();
+    let mut out_v = Vec::new();
+    for s in &output.plan.segments {
+        let v = s.gridded(output.block.axes()[axis])?;
+        out_t.extend((0..v.len()).map(|k| s.start_s + k as f64 / s.sample_rate_hz));
+        out_v.extend(v);
+    }
+    let max_gap = 1.5 / b.sample_rate_hz;
+    let (mut ia, mut ib) = (Vec::new(), Vec::new());
+    let mut j = 0usize;
+    for (k, value) in xa.iter().enumerate() {
+        let t = a.start_s + k as f64 / a.sample_rate_hz;
+        while j + 1 < out_t.len() && out_t[j + 1] < t {
+            j += 1;
+        }
+        if j + 1 >= out_t.len() || out_t[j] > t {
+            continue;
+        }
+        let (t0, t1) = (out_t[j], out_t[j + 1]);
+        if t1 - t0 > max_gap {
+            continue; // inside a pause of the output: no sample to compare with
+        }
+        let w = (t - t0) / (t1 - t0);
+        ia.push(*value);
+        ib.push(out_v[j] + w * (out_v[j + 1] - out_v[j]));
+    }
+    if ia.len() < 2 {
         return Err(analysis::Error::invalid(
             "output",
             "the two streams do not overlap in time",
         ));
     }
-    let (wa, wb) = (a.window(from, to), b.window(from, to));
-    let n = wa.len().min(wb.len());
-    Ok((wa.slice(0..n), wb.slice(0..n), a_rate))
+    Ok((ia, ib, a.sample_rate_hz, mismatch))
+}
+
+/// What a capture's parse means for the exposure figures: rejected lines (by reason)
+/// and a declared rate that is not the measured one. Added to the exposure document
+/// of `vibrolab analyze` and of an upload, so that no row is lost without a word.
+pub fn capture_warnings(
+    capture: &crate::ingest::parse::ParsedCapture,
+) -> Vec<analysis::exposure::Warning> {
+    use analysis::exposure::{Warning, WarningCode};
+    let mut warnings = Vec::new();
+    use crate::ingest::parse::RejectReason;
+    // Banners, headers and interrupt messages are text, not lost samples.
+    let lost: Vec<(RejectReason, u64)> = capture
+        .rejected_by_reason
+        .iter()
+        .filter(|(reason, _)| {
+            !matches!(
+                reason,
+                RejectReason::StartupBanner | RejectReason::CsvHeader | RejectReason::SensorEvent
+            )
+        })
+        .map(|(reason, count)| (*reason, *count))
+        .collect();
+    let lost_count: u64 = lost.iter().map(|(_, c)| c).sum();
+    if lost_count > 0 {
+        let reasons: Vec<String> = lost
+            .iter()
+            .map(|(reason, count)| format!("{count} × {}", reason.describe()))
+            .collect();
+        warnings.push(Warning {
+            code: WarningCode::RejectedLines,
+            message: format!(
+                "{lost_count} of {} lines looked like samples but were rejected and are not in the figures: {}",
+                capture.lines,
+                reasons.join("; ")
+            ),
+        });
+    }
+    for w in &capture.warnings {
+        if w.code == crate::ingest::parse::WarningCode::NominalRateMismatch {
+            warnings.push(Warning {
+                code: WarningCode::NominalRateMismatch,
+                message: w.message.clone(),
+            });
+        }
+    }
+    warnings
 }

@@ -156,6 +156,12 @@ pub struct AnalyzeArgs {
     /// Daily exposure time (h).
     #[arg(long, default_value_t = 8.0)]
     pub exposure_hours: f64,
+    /// Running r.m.s. for MTVV: linear (1 s window) or exponential (τ = 1 s, "slow").
+    #[arg(long, default_value = "linear")]
+    pub running_rms: String,
+    /// Seconds at the start of every segment filtered but not counted (settled start).
+    #[arg(long, default_value_t = 0.0)]
+    pub exclude_start_s: f64,
     /// Print the exposure document as JSON.
     #[arg(long)]
     pub json: bool,

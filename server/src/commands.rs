@@ -137,19 +137,49 @@ async fn token(action: TokenAction, args: &DbArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Rejected lines printed in full by `vibrolab analyze` (all are counted by reason).
+const ANALYZE_LISTED_REJECTIONS: usize = 20;
+
+/// `vibrolab analyze --json`: the exposure document and what the capture parsed to.
+#[derive(serde::Serialize)]
+struct AnalyzeDocument<'a> {
+    #[serde(flatten)]
+    exposure: &'a analysis::exposure::ExposureAssessment,
+    capture: CaptureSummary<'a>,
+}
+
+/// How a capture parsed: every line accounted for.
+#[derive(serde::Serialize)]
+struct CaptureSummary<'a> {
+    file: String,
+    format: Option<crate::ingest::parse::Format>,
+    lines: u64,
+    accepted: usize,
+    rejected_count: u64,
+    rejected_by_reason: std::collections::BTreeMap<crate::ingest::parse::RejectReason, u64>,
+    rejected: &'a [crate::ingest::parse::Rejected],
+    skipped_count: u64,
+    time_source: crate::ingest::parse::TimeSource,
+    warnings: &'a [crate::ingest::parse::Warning],
+}
+
+fn parse_choice<T: serde::de::DeserializeOwned>(
+    flag: &str,
+    value: &str,
+    accepted: &str,
+) -> anyhow::Result<T> {
+    serde_json::from_value(serde_json::Value::String(value.to_string()))
+        .map_err(|_| anyhow::anyhow!("--{flag}: must be {accepted}, not {value:?}"))
+}
+
 /// `vibrolab analyze`: parse a capture, assess exposure, print the document.
 fn analyze(args: &crate::cli::AnalyzeArgs) -> anyhow::Result<ExitCode> {
     use crate::ingest::parse::{FormatChoice, ParseOptions, Parser};
-    let format: FormatChoice =
-        serde_json::from_value(serde_json::Value::String(args.format.clone()))
-            .map_err(|_| anyhow::anyhow!("--format: unknown format {:?}", args.format))?;
+    let format: FormatChoice = parse_choice("format", &args.format, "auto or a known format")?;
     let kind: analysis::exposure::ExposureKind =
-        serde_json::from_value(serde_json::Value::String(args.kind.clone())).map_err(|_| {
-            anyhow::anyhow!(
-                "--kind: must be hand-arm or whole-body, not {:?}",
-                args.kind
-            )
-        })?;
+        parse_choice("kind", &args.kind, "hand-arm or whole-body")?;
+    let running_rms: analysis::exposure::RunningRms =
+        parse_choice("running-rms", &args.running_rms, "linear or exponential")?;
     let nominal_rate = match args.sample_rate {
         Some(hz) => Some(
             analysis::units::SampleRate::new(hz)
@@ -165,7 +195,8 @@ fn analyze(args: &crate::cli::AnalyzeArgs) -> anyhow::Result<ExitCode> {
         ..Default::default()
     });
     parser.feed(&bytes);
-    let capture = parser.finish();
+    drop(bytes);
+    let mut capture = parser.finish();
     if capture.accepted == 0 {
         anyhow::bail!(
             "{}: no samples recognised ({} lines rejected)",
@@ -173,79 +204,121 @@ fn analyze(args: &crate::cli::AnalyzeArgs) -> anyhow::Result<ExitCode> {
             capture.rejected_count
         );
     }
-    let Some(rate) = capture.sample_rate_hz else {
+    if capture.sample_rate_hz.is_none() {
         anyhow::bail!(
             "{}: the capture has no timestamps; give --sample-rate HZ",
             args.file.display()
         );
-    };
-    let block = crate::store::SampleBlock::from(capture.samples);
-    let record = crate::analyses::triaxial(&block, rate).map_err(|e| anyhow::anyhow!("{e}"))?;
-    let doc = crate::analyses::exposure(
-        &record,
-        kind,
-        args.exposure_hours,
-        analysis::exposure::RunningRms::Linear,
+    }
+    let samples = std::mem::take(&mut capture.samples);
+    let measurement = crate::analyses::Measurement::new(
+        crate::store::SampleBlock::from(samples),
+        None,
+        capture.sample_rate_hz,
         None,
     )
-    .map_err(|e| anyhow::anyhow!("{}: {e}", e.field()))?;
+    .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;
+    let choices = crate::analyses::ExposureChoices {
+        running_rms,
+        exclude_start_s: args.exclude_start_s,
+    };
+    let mut doc = crate::analyses::exposure(&measurement, kind, args.exposure_hours, choices)
+        .map_err(|e| anyhow::anyhow!("--{}: {e}", e.field().replace('_', "-")))?;
+    doc.warnings
+        .extend(crate::analyses::capture_warnings(&capture));
+    let listed = capture.rejected.len().min(ANALYZE_LISTED_REJECTIONS);
+    let summary = CaptureSummary {
+        file: args.file.display().to_string(),
+        format: capture.format,
+        lines: capture.lines,
+        accepted: capture.accepted,
+        rejected_count: capture.rejected_count,
+        rejected_by_reason: capture.rejected_by_reason.clone(),
+        rejected: &capture.rejected[..listed],
+        skipped_count: capture.skipped_count,
+        time_source: capture.time_source,
+        warnings: &capture.warnings,
+    };
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&doc)?);
+        let out = AnalyzeDocument {
+            exposure: &doc,
+            capture: summary,
+        };
+        println!("{}", serde_json::to_string_pretty(&out)?);
         return Ok(ExitCode::SUCCESS);
     }
-    let v = serde_json::to_value(&doc)?;
+    print_exposure(&doc, &summary);
+    Ok(ExitCode::SUCCESS)
+}
+
+fn print_exposure(doc: &analysis::exposure::ExposureAssessment, capture: &CaptureSummary<'_>) {
     println!(
-        "{}: {} samples at {:.1} Hz ({:.1} s), format {}, {} lines rejected",
-        args.file.display(),
-        capture.accepted,
-        rate,
-        record.duration_s(),
+        "{}: {} samples at {:.3} Hz ({:.3} s in {} segment(s)), format {}; {} of {} lines rejected",
+        capture.file,
+        doc.samples,
+        doc.sample_rate_hz,
+        doc.duration_s,
+        doc.segments.len(),
         capture
             .format
-            .map(|f| serde_json::to_value(f)
-                .ok()
-                .and_then(|v| v.as_str().map(str::to_string))
-                .unwrap_or_default())
-            .unwrap_or_default(),
-        capture.rejected_count
+            .map(|f| snake(f))
+            .unwrap_or_else(|| "none".into()),
+        capture.rejected_count,
+        capture.lines,
     );
+    for (reason, count) in &capture.rejected_by_reason {
+        println!(
+            "  rejected: {count} × {} ({})",
+            snake(reason),
+            reason.describe()
+        );
+    }
+    for r in capture.rejected.iter().take(5) {
+        println!("  line {}: {} — {:?}", r.line, snake(r.reason), r.text);
+    }
     println!(
         "{:<5} {:>9} {:>7} {:>12} {:>12} {:>8} {:>10} {:>10}",
         "axis", "weighting", "k", "rms m/s²", "a_w m/s²", "crest", "VDV", "MTVV"
     );
-    for axis in ["x", "y", "z"] {
-        let a = &v["axes"][axis];
+    for (axis, name) in doc.axes.iter().zip(["x", "y", "z"]) {
         println!(
             "{:<5} {:>9} {:>7.2} {:>12.3} {:>12.3} {:>8.2} {:>10.3} {:>10.3}",
-            axis,
-            a["weighting"].as_str().unwrap_or(""),
-            a["k"].as_f64().unwrap_or(f64::NAN),
-            a["rms_m_s2"].as_f64().unwrap_or(f64::NAN),
-            a["weighted_rms_m_s2"].as_f64().unwrap_or(f64::NAN),
-            a["crest_factor"].as_f64().unwrap_or(f64::NAN),
-            a["vdv_m_s1_75"].as_f64().unwrap_or(f64::NAN),
-            a["mtvv_m_s2"].as_f64().unwrap_or(f64::NAN)
+            name,
+            axis.weighting.name(),
+            axis.k,
+            axis.rms_m_s2,
+            axis.weighted_rms_m_s2,
+            axis.crest_factor.unwrap_or(f64::NAN),
+            axis.vdv_m_s1_75,
+            axis.mtvv_m_s2.unwrap_or(f64::NAN)
         );
     }
-    if let Some(ahv) = v["a_hv_m_s2"].as_f64() {
+    if let Some(ahv) = doc.a_hv_m_s2 {
         println!("a_hv = {ahv:.3} m/s²");
     }
-    let d = &v["daily"];
+    let d = &doc.daily;
     println!(
         "daily ({} h): A(8) = {:.3} m/s², {:.0} points, {}",
-        d["exposure_h"],
-        d["a8_m_s2"].as_f64().unwrap_or(f64::NAN),
-        d["points"].as_f64().unwrap_or(f64::NAN),
-        d["status"].as_str().unwrap_or("")
+        d.exposure_h,
+        d.a8_m_s2,
+        d.points,
+        snake(d.status)
     );
-    for w in v["warnings"].as_array().into_iter().flatten() {
-        println!(
-            "warning [{}]: {}",
-            w["code"].as_str().unwrap_or(""),
-            w["message"].as_str().unwrap_or("")
-        );
+    println!(
+        "MTVV: {} running r.m.s., τ = {} s",
+        snake(doc.method.running_rms),
+        doc.method.integration_time_s
+    );
+    for w in &doc.warnings {
+        println!("warning [{}]: {}", snake(w.code), w.message);
     }
-    Ok(ExitCode::SUCCESS)
+}
+
+fn snake(value: impl serde::Serialize) -> String {
+    serde_json::to_value(value)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
 }
 
 /// `vibrolab modal`: solve a model file; an invalid model exits non-zero with the API's message.

@@ -7,8 +7,6 @@
 use analysis::exposure::{
     ExposureAssessment, ExposureKind, ExposureStatus, RunningRms, WorkdayExposure,
 };
-use analysis::units::SampleRate;
-use analysis::weighting::WeightingFilter;
 use serde_json::Value;
 use sha2::{Digest, Sha256};
 use vibrolab_reports::document::{
@@ -211,34 +209,20 @@ pub fn time_history(block: &SampleBlock) -> Result<TriaxialSeries, analysis::Err
     })
 }
 
-/// The frequency-weighted running r.m.s. of each axis (the exposure's weightings and
-/// integration time), each value at the end of its window, decimated by bucket maxima.
+/// The frequency-weighted running r.m.s. of each axis, computed as the exposure's
+/// MTVV is (segments, mean removed, its weightings, method and τ), each value at the
+/// end of its window, decimated by bucket maxima: its highest point is the table's MTVV.
 pub fn running_rms(
-    block: &SampleBlock,
-    sample_rate_hz: f64,
+    m: &crate::analyses::Measurement,
     exposure: &ExposureAssessment,
 ) -> Result<TriaxialSeries, analysis::Error> {
-    let rate = SampleRate::new(sample_rate_hz)?;
-    let tau = exposure.method.integration_time_s;
-    let method = exposure.method.running_rms;
-    let mut axes = Vec::with_capacity(3);
-    for (samples, axis) in block.axes().into_iter().zip(exposure.axes.iter()) {
-        let weighted = WeightingFilter::new(axis.weighting, rate)?.apply(samples);
-        match analysis::exposure::metrics::running_rms(&weighted, rate, tau, method) {
-            Ok(r) => axes.push(r),
-            // Shorter than one window: no running r.m.s. (the exposure warns about it).
-            Err(analysis::Error::InsufficientData { .. }) => return Ok(TriaxialSeries::default()),
-            Err(e) => return Err(e),
-        }
-    }
-    let n = axes[0].len();
-    let skip = block.len() - n;
-    let t = &block.t_s[skip..];
-    Ok(bucket_max(
-        t,
-        [&axes[0], &axes[1], &axes[2]],
-        RUNNING_RMS_POINTS,
-    ))
+    let choices = crate::analyses::ExposureChoices {
+        running_rms: exposure.method.running_rms,
+        exclude_start_s: exposure.method.exclude_start_s,
+    };
+    let history = crate::analyses::running_rms(m, exposure.kind, choices)?;
+    let [x, y, z] = &history.axes;
+    Ok(bucket_max(&history.t_s, [x, y, z], RUNNING_RMS_POINTS))
 }
 
 fn spectrum_series(doc: &Value) -> SpectrumSeries {

@@ -8,6 +8,7 @@ use super::daily::{
 };
 use super::metrics::{self, DEFAULT_INTEGRATION_TIME_S, RunningRms, WeightedMetrics};
 use crate::signal::{Triaxial, check_finite};
+use crate::timebase::{GridMethod, SegmentCause, SegmentPlan, TimeSegment};
 use crate::units::SampleRate;
 use crate::weighting::{Weighting, WeightingFilter};
 use crate::{Error, Result};
@@ -32,9 +33,12 @@ pub const WHOLE_BODY_RECOMMENDED_SAMPLE_RATE_HZ: f64 = 400.0;
 /// for at least 1 min of total measurement; ISO 2631-1 5.5 for a duration giving
 /// reasonable statistical precision.
 pub const MIN_RECORD_S: f64 = 60.0;
-/// A `filter_transient` warning is issued when the weighting's settling time
-/// exceeds this fraction of the record.
-pub const TRANSIENT_FRACTION: f64 = 0.05;
+/// A `filter_transient` warning is issued when the switch-on transient changes an
+/// axis's weighted energy by more than this fraction (a_w by about half of it).
+pub const TRANSIENT_ENERGY_SHARE: f64 = 0.02;
+/// The transient window of a segment is its settling time, at most this fraction
+/// of the segment (the rest is the steady reference).
+pub const TRANSIENT_WINDOW_FRACTION_MAX: f64 = 0.5;
 /// A sample counts as clipped when |a| ≥ this fraction of the sensor range.
 pub const CLIPPING_FRACTION: f64 = 0.999;
 
@@ -46,8 +50,15 @@ pub struct AssessOptions {
     /// Integration time τ of the running r.m.s., s (default 1 s).
     pub integration_time_s: f64,
     /// Measuring range of the sensor, m/s² (e.g. 16 g for an ADXL345 at ±16 g):
-    /// samples at the limit are reported as clipping. `None`: not checked.
+    /// samples of the given axes at the limit are reported as clipping. `None`:
+    /// not checked here (a caller that calibrates first counts clipping on the
+    /// raw values with [`count_clipping`] and passes it as `clipping`).
     pub range_m_s2: Option<f64>,
+    /// Clipping counted by the caller on the values as received, before calibration.
+    pub clipping: Option<ClippingCount>,
+    /// Seconds at the start of every segment filtered but left out of the
+    /// statistics (the settled-start convention), default 0.
+    pub exclude_start_s: f64,
     /// Written into `method.software_version` (default: this crate's version).
     pub software_version: String,
 }
@@ -58,6 +69,8 @@ impl Default for AssessOptions {
             running_rms: RunningRms::Linear,
             integration_time_s: DEFAULT_INTEGRATION_TIME_S,
             range_m_s2: None,
+            clipping: None,
+            exclude_start_s: 0.0,
             software_version: env!("CARGO_PKG_VERSION").to_string(),
         }
     }
@@ -148,8 +161,22 @@ pub enum WarningCode {
     VdvAboveActionValue,
     /// Whole-body daily VDV above the 21 m/s^1.75 limit value.
     VdvAboveLimitValue,
-    /// The weighting's switch-on transient covers more than 5 % of the record.
+    /// The weighting's switch-on transient changes the weighted energy by more than 2 %.
     FilterTransient,
+    /// The record was split into segments at pauses or clock resets.
+    Segmented,
+    /// Samples lost from the time grid were filled by interpolation.
+    SamplesFilled,
+    /// Samples repeating the previous time stamp were dropped.
+    DuplicateTimestamps,
+    /// The time stamps are coarser than half the sample interval.
+    TimestampsQuantised,
+    /// Segments shorter than the excluded start were left out.
+    SegmentsExcluded,
+    /// Lines of the capture were rejected by the parser (counted by reason).
+    RejectedLines,
+    /// The declared sample rate disagrees with the measured one.
+    NominalRateMismatch,
 }
 
 /// A warning: a stable code and a sentence for the reader.
@@ -170,6 +197,12 @@ pub struct ExposureMethod {
     pub running_rms: RunningRms,
     /// Integration time τ of the running r.m.s., s.
     pub integration_time_s: f64,
+    /// The filter start-up convention ([`FILTER_START_CONVENTION`]).
+    pub filter_start: String,
+    /// Seconds left out at the start of every segment.
+    pub exclude_start_s: f64,
+    /// How the time base was built ([`TIME_BASE_METHOD`]).
+    pub time_base: String,
     /// Version of the software that computed the result.
     pub software_version: String,
 }
@@ -179,12 +212,14 @@ pub struct ExposureMethod {
 pub struct ExposureAssessment {
     /// Hand-arm or whole-body.
     pub kind: ExposureKind,
-    /// Sampling rate of the record, Hz.
+    /// Sampling rate of the record, Hz: the fitted rate of its longest segment.
     pub sample_rate_hz: f64,
-    /// Duration of the record N/fs, s.
+    /// Duration Σ N_s/fs_s over the segments, s (gaps not counted).
     pub duration_s: f64,
-    /// Samples per axis.
+    /// Samples per axis (the sum over the segments).
     pub samples: usize,
+    /// The contiguous segments, in time order (one for a clean record).
+    pub segments: Vec<SegmentSummary>,
     /// Per-axis values without k.
     pub axes: AxesExposure,
     /// Hand-arm vibration total value √(a_hwx² + a_hwy² + a_hwz²), m/s² (hand-arm only).
@@ -196,6 +231,66 @@ pub struct ExposureAssessment {
     pub warnings: Vec<Warning>,
     /// How they were computed.
     pub method: ExposureMethod,
+}
+
+/// One segment of the record as the exposure document lists it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SegmentSummary {
+    /// Time of its first sample, s (on the record's clock).
+    pub start_s: f64,
+    /// N/fs of the samples counted, s.
+    pub duration_s: f64,
+    /// Samples counted.
+    pub samples: usize,
+    /// Its fitted sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Why it starts.
+    pub cause: SegmentCause,
+    /// How its samples were put on the grid.
+    pub grid: GridMethod,
+    /// Samples filled by interpolation.
+    pub filled: usize,
+    /// Samples dropped as duplicates.
+    pub duplicates: usize,
+    /// r.m.s. residual of its time stamps about the fitted line, s.
+    pub jitter_s: f64,
+}
+
+impl SegmentSummary {
+    fn of(segment: &TimeSegment, skipped: usize) -> Self {
+        let samples = segment.samples - skipped;
+        Self {
+            start_s: segment.start_s + skipped as f64 / segment.sample_rate_hz,
+            duration_s: samples as f64 / segment.sample_rate_hz,
+            samples,
+            sample_rate_hz: segment.sample_rate_hz,
+            cause: segment.cause,
+            grid: segment.method,
+            filled: segment.filled,
+            duplicates: segment.duplicates,
+            jitter_s: segment.jitter_s,
+        }
+    }
+}
+
+/// Clipped samples per axis, counted against a sensor range.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClippingCount {
+    /// The range, m/s².
+    pub range_m_s2: f64,
+    /// Samples with |a| ≥ [`CLIPPING_FRACTION`] · range, x, y, z.
+    pub samples: [usize; 3],
+}
+
+/// Counts the samples at a sensor's range limit, |a| ≥ [`CLIPPING_FRACTION`] · range,
+/// on the values as the sensor gave them (before any calibration: a ±16 g clip
+/// read through a gain of 1.05 is 15.2 g, no longer at the limit).
+pub fn count_clipping(axes: [&[f64]; 3], range_m_s2: f64) -> ClippingCount {
+    let threshold = CLIPPING_FRACTION * range_m_s2;
+    ClippingCount {
+        range_m_s2,
+        samples: axes.map(|a| a.iter().filter(|v| v.abs() >= threshold).count()),
+    }
 }
 
 /// Weightings and k factors of x, y, z for `kind`.
@@ -257,8 +352,59 @@ pub fn assess(
     exposure_hours: f64,
     options: &AssessOptions,
 ) -> Result<ExposureAssessment> {
-    check_exposure_hours("exposure_hours", exposure_hours)?;
     validate_record(record)?;
+    let plan = SegmentPlan::uniform(record.len(), record.sample_rate.hz());
+    assess_segments(&plan, record.axes(), kind, exposure_hours, options)
+}
+
+/// Relative rate difference within which one weighting filter serves several
+/// segments (its response shifts in frequency by that fraction: < 0.1 % in |W|).
+const FILTER_REUSE_REL: f64 = 1e-3;
+
+/// Per-axis sums over the segments of a record.
+#[derive(Debug, Default, Clone, Copy)]
+struct AxisTotals {
+    /// ∫ a² dt of the raw axis (mean included), m²/s³.
+    raw_energy: f64,
+    /// ∫ a_w² dt, m²/s³.
+    energy: f64,
+    /// ∫ a_w⁴ dt, m⁴/s⁷.
+    fourth: f64,
+    peak: f64,
+    mtvv: Option<f64>,
+    /// Energy of the first settling window above what the rest of its segment
+    /// would put there, summed over segments (the switch-on transient's share).
+    transient_excess: f64,
+}
+
+/// [`assess`] of a record made of segments ([`crate::timebase`]): `axes` are the
+/// record's samples as `plan` indexes them (before gridding).
+///
+/// Each segment is gridded ([`TimeSegment::gridded`]) and weighted on its own,
+/// its filters starting from rest at its first sample; then, per axis,
+///
+/// ```text
+/// a_w  = √( Σ_s ∫_s a_w² dt / Σ_s T_s )      energies add over segments
+/// VDV  = ( Σ_s ∫_s a_w⁴ dt )^¼               fourth powers add
+/// peak = max_s peak_s,  MTVV = max_s MTVV_s   (the running r.m.s. never spans a gap)
+/// T    = Σ_s T_s,  samples = Σ_s N_s
+/// ```
+///
+/// `options.exclude_start_s` drops the first seconds of every segment from the
+/// statistics (they are still filtered): the settled-start convention.
+///
+/// # Errors
+/// As [`assess`]; [`Error::InsufficientData`] (`record`) when the plan is empty
+/// or the exclusion leaves nothing; [`Error::DimensionMismatch`] when an axis is
+/// shorter than the plan.
+pub fn assess_segments(
+    plan: &SegmentPlan,
+    axes: [&[f64]; 3],
+    kind: ExposureKind,
+    exposure_hours: f64,
+    options: &AssessOptions,
+) -> Result<ExposureAssessment> {
+    check_exposure_hours("exposure_hours", exposure_hours)?;
     if let Some(range) = options.range_m_s2
         && !(range.is_finite() && range > 0.0)
     {
@@ -267,69 +413,144 @@ pub fn assess(
             format!("must be a finite positive acceleration, got {range}"),
         ));
     }
+    if !(options.exclude_start_s.is_finite() && options.exclude_start_s >= 0.0) {
+        return Err(Error::invalid(
+            "exclude_start_s",
+            format!(
+                "must be a finite number of seconds ≥ 0, got {}",
+                options.exclude_start_s
+            ),
+        ));
+    }
+    let Some(longest) = plan.longest() else {
+        return Err(Error::InsufficientData {
+            parameter: "record".into(),
+            needed: 1,
+            got: 0,
+        });
+    };
+    let reference_rate = SampleRate::new(longest.sample_rate_hz)?;
     // Validates τ before any filtering work.
     metrics::running_rms(
         &[0.0],
-        record.sample_rate,
+        reference_rate,
         options.integration_time_s,
         RunningRms::Exponential,
     )?;
-
-    let fs = record.sample_rate;
-    let plan = axis_weightings(kind);
-    let mut warnings = Vec::new();
-    let mut filters: Vec<(Weighting, WeightingFilter)> = Vec::with_capacity(2);
-    for (w, _) in plan {
-        if !filters.iter().any(|(have, _)| *have == w) {
-            filters.push((w, WeightingFilter::new(w, fs)?));
-        }
-    }
-
+    let weighting_plan = axis_weightings(kind);
     let names = ["x", "y", "z"];
-    let mut axes = Vec::with_capacity(3);
-    for ((axis, name), (weighting, k)) in record.axes().into_iter().zip(names).zip(plan) {
-        let (unweighted_sum, unweighted_sum_sq) = metrics::sum_and_sum_of_squares(axis);
-        if !(unweighted_sum.is_finite() && unweighted_sum_sq.is_finite()) {
-            check_finite(name, axis)?;
+    let mut filters: Vec<(Weighting, WeightingFilter)> = Vec::with_capacity(2);
+    let mut totals = [AxisTotals::default(); 3];
+    let mut included = Vec::with_capacity(plan.segments.len());
+    let mut included_samples = 0usize;
+    let mut duration_s = 0.0;
+    for segment in &plan.segments {
+        let fs = SampleRate::new(segment.sample_rate_hz)?;
+        let skip = (options.exclude_start_s * fs.hz()).ceil() as usize;
+        if skip >= segment.samples {
+            continue;
         }
-        let mean = unweighted_sum / axis.len() as f64;
-        let filter = filters
-            .iter()
-            .find(|(have, _)| *have == weighting)
-            .map(|(_, f)| f)
-            .ok_or_else(|| {
-                Error::invalid("weighting", "internal: no filter built for this axis")
+        let counted = segment.samples - skip;
+        let head = ((TRANSIENT_WINDOW_FRACTION_MAX * counted as f64) as usize).min(usize::MAX / 2);
+        for ((axis_values, name), ((weighting, _), total)) in axes
+            .into_iter()
+            .zip(names)
+            .zip(weighting_plan.iter().zip(totals.iter_mut()))
+        {
+            let axis = segment.gridded(axis_values).map_err(|e| match e {
+                Error::DimensionMismatch { expected, got, .. } => Error::DimensionMismatch {
+                    parameter: name.into(),
+                    expected,
+                    got,
+                },
+                other => other,
             })?;
-        // Weighted block by block; every statistic is taken from each block while
-        // it is in cache, and the weighted history is never stored whole.
-        let constant = ConstantResponse::new(filter, axis.len());
-        let mut scan =
-            metrics::WeightedMetricsScan::new(fs, options.integration_time_s, options.running_rms)?;
-        filter.apply_in_pieces(axis, |first, piece| {
-            constant.subtract(piece, first, mean);
-            scan.push(piece);
+            let (raw_sum, raw_sum_sq) = metrics::sum_and_sum_of_squares(&axis);
+            if !(raw_sum.is_finite() && raw_sum_sq.is_finite()) {
+                check_finite(name, &axis)?;
+            }
+            let filter = filter_for(&mut filters, *weighting, fs)?;
+            let mean = raw_sum / axis.len() as f64;
+            let constant = ConstantResponse::new(filter, axis.len());
+            let settling = (filter.settling_time_s() * fs.hz()).ceil() as usize;
+            let head_end = skip + settling.min(head);
+            let mut head_energy = 0.0;
+            let mut scan = metrics::WeightedMetricsScan::new(
+                fs,
+                options.integration_time_s,
+                options.running_rms,
+            )?;
+            filter.apply_in_pieces(&axis, |first, piece| {
+                constant.subtract(piece, first, mean);
+                let end = first + piece.len();
+                if end <= skip {
+                    return;
+                }
+                let from = skip.saturating_sub(first);
+                let counted_piece = &piece[from..];
+                let counted_first = first + from;
+                if counted_first < head_end {
+                    let n = (head_end - counted_first).min(counted_piece.len());
+                    head_energy += metrics::sum_of_squares(&counted_piece[..n]);
+                }
+                scan.push(counted_piece);
+            });
+            let m: WeightedMetrics = scan.finish()?;
+            let period = fs.period_s();
+            let raw_counted_sq = if skip == 0 {
+                raw_sum_sq
+            } else {
+                metrics::sum_of_squares(&axis[skip..])
+            };
+            total.raw_energy += raw_counted_sq * period;
+            total.energy += m.sum_of_squares * period;
+            total.fourth += m.sum_of_fourth_powers * period;
+            total.peak = total.peak.max(m.peak_m_s2);
+            total.mtvv = match (total.mtvv, m.mtvv_m_s2) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                (a, b) => a.or(b),
+            };
+            let head_n = head_end - skip;
+            let rest_n = counted - head_n;
+            if head_n > 0 && rest_n > 0 {
+                let rest_power = (m.sum_of_squares - head_energy) / rest_n as f64;
+                total.transient_excess += (head_energy - rest_power * head_n as f64) * period;
+            }
+        }
+        included_samples += counted;
+        duration_s += counted as f64 / fs.hz();
+        included.push(SegmentSummary::of(segment, skip));
+    }
+    if included_samples == 0 {
+        return Err(Error::InsufficientData {
+            parameter: "record".into(),
+            needed: 1,
+            got: 0,
         });
-        let m: WeightedMetrics = scan.finish()?;
-        axes.push(AxisExposure {
+    }
+    let mut axis_results = Vec::with_capacity(3);
+    for (total, (weighting, k)) in totals.iter().zip(weighting_plan) {
+        let rms = (total.energy / duration_s).sqrt();
+        axis_results.push(AxisExposure {
             weighting,
             k,
-            rms_m_s2: (unweighted_sum_sq / axis.len() as f64).sqrt(),
-            weighted_rms_m_s2: m.rms_m_s2,
-            weighted_peak_m_s2: m.peak_m_s2,
-            crest_factor: (m.rms_m_s2 > 0.0).then_some(m.peak_m_s2 / m.rms_m_s2),
-            vdv_m_s1_75: m.vdv_m_s1_75,
-            mtvv_m_s2: m.mtvv_m_s2,
+            rms_m_s2: (total.raw_energy / duration_s).sqrt(),
+            weighted_rms_m_s2: rms,
+            weighted_peak_m_s2: total.peak,
+            crest_factor: (rms > 0.0).then_some(total.peak / rms),
+            vdv_m_s1_75: total.fourth.powf(0.25),
+            mtvv_m_s2: total.mtvv,
         });
     }
-    let [x, y, z]: [AxisExposure; 3] = axes
+    let [x, y, z]: [AxisExposure; 3] = axis_results
         .try_into()
         .map_err(|_| Error::invalid("record", "internal: expected three axes"))?;
-    let axes = AxesExposure { x, y, z };
-    let duration_s = record.duration_s();
+    let axes_exposure = AxesExposure { x, y, z };
+    let mut warnings = Vec::new();
 
     let (a_hv_m_s2, a_day_m_s2, vdv_day) = match kind {
         ExposureKind::HandArm => {
-            let a_hv = axes
+            let a_hv = axes_exposure
                 .iter()
                 .map(|a| a.weighted_rms_m_s2 * a.weighted_rms_m_s2)
                 .sum::<f64>()
@@ -337,11 +558,14 @@ pub fn assess(
             (Some(a_hv), a_hv, None)
         }
         ExposureKind::WholeBody => {
-            let a_max = axes
+            let a_max = axes_exposure
                 .iter()
                 .map(|a| a.k * a.weighted_rms_m_s2)
                 .fold(0.0, f64::max);
-            let vdv_max = axes.iter().map(|a| a.k * a.vdv_m_s1_75).fold(0.0, f64::max);
+            let vdv_max = axes_exposure
+                .iter()
+                .map(|a| a.k * a.vdv_m_s1_75)
+                .fold(0.0, f64::max);
             (
                 None,
                 a_max,
@@ -361,11 +585,17 @@ pub fn assess(
     };
 
     let first_filter = filters.first().map(|(_, f)| f);
-    sample_rate_warnings(kind, fs, &filters, &mut warnings);
-    if let Some(range) = options.range_m_s2 {
-        clipping_warnings(record, range, &mut warnings);
+    sample_rate_warnings(kind, reference_rate, &filters, &mut warnings);
+    time_base_warnings(plan, &mut warnings);
+    let clipping = options.clipping.or_else(|| {
+        options
+            .range_m_s2
+            .map(|range| count_clipping(axes.map(|a| &a[..a.len().min(plan_len(plan))]), range))
+    });
+    if let Some(count) = &clipping {
+        clipping_warnings(count, &mut warnings);
     }
-    ratio_warnings(kind, &axes, duration_s, &mut warnings);
+    ratio_warnings(kind, &axes_exposure, duration_s, &mut warnings);
     if let Some(vdv) = vdv_day {
         if vdv > VDV_LIMIT_VALUE_M_S1_75 {
             warnings.push(Warning {
@@ -383,27 +613,24 @@ pub fn assess(
             });
         }
     }
-    if duration_s < options.integration_time_s && options.running_rms == RunningRms::Linear {
+    if axes_exposure.iter().all(|a| a.mtvv_m_s2.is_none()) {
         warnings.push(Warning {
             code: WarningCode::RecordShorterThanIntegrationTime,
             message: format!(
-                "the record ({duration_s:.3} s) is shorter than the running r.m.s. integration time ({} s): no MTVV",
+                "every segment is shorter than the running r.m.s. integration time ({} s): no MTVV",
                 options.integration_time_s
             ),
         });
     }
-    if let Some((w, settling_s)) = filters
-        .iter()
-        .map(|(w, f)| (*w, f.settling_time_s()))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        && settling_s > TRANSIENT_FRACTION * duration_s
-    {
+    transient_warnings(&totals, &filters, &mut warnings);
+    if options.exclude_start_s > 0.0 && included.len() < plan.segments.len() {
         warnings.push(Warning {
-            code: WarningCode::FilterTransient,
+            code: WarningCode::SegmentsExcluded,
             message: format!(
-                "the {} filter starts from rest: its switch-on transient lasts {settling_s:.2} s of the \
-                 {duration_s:.1} s record and is included in every figure (crest factor and MTVV most)",
-                w.name()
+                "{} of {} segments are shorter than the excluded start of {} s and were left out",
+                plan.segments.len() - included.len(),
+                plan.segments.len(),
+                options.exclude_start_s
             ),
         });
     }
@@ -412,18 +639,18 @@ pub fn assess(
             code: WarningCode::ShortRecord,
             message: format!(
                 "the record lasts {duration_s:.1} s, less than {MIN_RECORD_S} s: the r.m.s. may not represent the task \
-                 (ISO 5349-2 asks for at least 1 min in total; ISO 2631-1 5.5 for statistical precision), and the \
-                 weighting filter's switch-on transient weighs more"
+                 (ISO 5349-2 asks for at least 1 min in total; ISO 2631-1 5.5 for statistical precision)"
             ),
         });
     }
 
     Ok(ExposureAssessment {
         kind,
-        sample_rate_hz: fs.hz(),
+        sample_rate_hz: reference_rate.hz(),
         duration_s,
-        samples: record.len(),
-        axes,
+        samples: included_samples,
+        segments: included,
+        axes: axes_exposure,
         a_hv_m_s2,
         daily,
         warnings,
@@ -433,9 +660,214 @@ pub fn assess(
                 .unwrap_or_default(),
             running_rms: options.running_rms,
             integration_time_s: options.integration_time_s,
+            filter_start: FILTER_START_CONVENTION.to_string(),
+            exclude_start_s: options.exclude_start_s,
+            time_base: TIME_BASE_METHOD.to_string(),
             software_version: options.software_version.clone(),
         },
     })
+}
+
+/// The weighted running r.m.s. of each axis over a segmented record, as the
+/// assessment computes its MTVV: each segment gridded, its mean removed and
+/// weighted from rest ([`assess_segments`]), then [`metrics::running_rms`] with
+/// `options`' method and τ. Each value is at the end of its window (`t_s`, on
+/// the record's clock); segments shorter than one linear window give none.
+/// Its maximum over the segments is the document's `mtvv_m_s2`.
+///
+/// # Errors
+/// As [`assess_segments`].
+pub fn running_rms_history(
+    plan: &SegmentPlan,
+    axes: [&[f64]; 3],
+    kind: ExposureKind,
+    options: &AssessOptions,
+) -> Result<RunningRmsHistory> {
+    let mut history = RunningRmsHistory::default();
+    let mut filters: Vec<(Weighting, WeightingFilter)> = Vec::with_capacity(2);
+    for segment in &plan.segments {
+        let fs = SampleRate::new(segment.sample_rate_hz)?;
+        let mut series: Vec<Vec<f64>> = Vec::with_capacity(3);
+        for (values, (weighting, _)) in axes.into_iter().zip(axis_weightings(kind)) {
+            let axis = segment.gridded(values)?;
+            let filter = filter_for(&mut filters, weighting, fs)?;
+            let mean = axis.iter().sum::<f64>() / axis.len() as f64;
+            let constant = ConstantResponse::new(filter, axis.len());
+            let mut weighted = Vec::with_capacity(axis.len());
+            filter.apply_in_pieces(&axis, |first, piece| {
+                constant.subtract(piece, first, mean);
+                weighted.extend_from_slice(piece);
+            });
+            let skip = (options.exclude_start_s * fs.hz()).ceil() as usize;
+            if skip >= weighted.len() {
+                break;
+            }
+            match metrics::running_rms(
+                &weighted[skip..],
+                fs,
+                options.integration_time_s,
+                options.running_rms,
+            ) {
+                Ok(r) => series.push(r),
+                Err(Error::InsufficientData { .. }) => break,
+                Err(e) => return Err(e),
+            }
+        }
+        if series.len() < 3 {
+            continue;
+        }
+        let n = series[0].len();
+        let offset = segment.samples - n; // the first window ends at this sample
+        history
+            .t_s
+            .extend((0..n).map(|i| segment.start_s + (offset + i) as f64 / segment.sample_rate_hz));
+        for (out, s) in history.axes.iter_mut().zip(series) {
+            out.extend(s);
+        }
+    }
+    Ok(history)
+}
+
+/// The running r.m.s. of x, y, z with the time at the end of each window.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RunningRmsHistory {
+    /// Times, s.
+    pub t_s: Vec<f64>,
+    /// x, y, z running r.m.s., m/s².
+    pub axes: [Vec<f64>; 3],
+}
+
+/// The filter start-up convention, as stated in `method.filter_start`.
+pub const FILTER_START_CONVENTION: &str = "causal from rest at the first sample of every segment, as a meter \
+     switched on there (the segment's mean is removed first, so gravity causes no switch-on step); \
+     the first exclude_start_s of each segment are filtered but not counted";
+
+/// The time-base method, as stated in `method.time_base`.
+pub const TIME_BASE_METHOD: &str = "split at pauses (interval > 5 × the median interval) and clock resets; \
+     per segment the rate is the least-squares slope of time against grid index; samples at the grid index \
+     nearest their stamp (lost samples linearly interpolated, duplicates dropped) or, when the stamps are \
+     coarser than half the interval, taken as consecutive";
+
+/// The filter of `weighting` for `fs`: one built before at a rate within
+/// [`FILTER_REUSE_REL`], else a new one.
+fn filter_for(
+    filters: &mut Vec<(Weighting, WeightingFilter)>,
+    weighting: Weighting,
+    fs: SampleRate,
+) -> Result<&WeightingFilter> {
+    let found = filters.iter().position(|(w, f)| {
+        *w == weighting && (f.sample_rate().hz() / fs.hz() - 1.0).abs() <= FILTER_REUSE_REL
+    });
+    let index = match found {
+        Some(i) => i,
+        None => {
+            filters.push((weighting, WeightingFilter::new(weighting, fs)?));
+            filters.len() - 1
+        }
+    };
+    Ok(&filters[index].1)
+}
+
+/// The energy share of the switch-on transient, per axis: fires when the first
+/// settling window of the segments (Σ|h| tail ≥ 1e-9, at most
+/// [`TRANSIENT_WINDOW_FRACTION_MAX`] of each segment) holds more or less energy
+/// than the rest of the segment would put there by more than
+/// [`TRANSIENT_ENERGY_SHARE`] of the axis's total — that is, when the start-up
+/// changes a_w by more than about half that.
+fn transient_warnings(
+    totals: &[AxisTotals; 3],
+    filters: &[(Weighting, WeightingFilter)],
+    warnings: &mut Vec<Warning>,
+) {
+    let settling = filters
+        .iter()
+        .map(|(w, f)| (*w, f.settling_time_s()))
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    for (total, name) in totals.iter().zip(["x", "y", "z"]) {
+        if total.energy <= 0.0 {
+            continue;
+        }
+        let share = total.transient_excess / total.energy;
+        if share.abs() > TRANSIENT_ENERGY_SHARE {
+            let (w, s) = settling.unwrap_or((Weighting::Wh, 0.0));
+            warnings.push(Warning {
+                code: WarningCode::FilterTransient,
+                message: format!(
+                    "on {name}, the first {s:.2} s of each segment (the {} filter settling from rest) hold {:+.1} % \
+                     of the weighted energy beyond what the rest of the record puts there: a_w is affected by about \
+                     {:+.1} %; set exclude_start_s to leave the start out, or check whether the vibration itself \
+                     starts differently",
+                    w.name(),
+                    100.0 * share,
+                    100.0 * ((1.0 + share).max(0.0).sqrt() - 1.0)
+                ),
+            });
+        }
+    }
+}
+
+/// What the time base did to the record: segments, lost and repeated samples,
+/// coarse stamps.
+fn time_base_warnings(plan: &SegmentPlan, warnings: &mut Vec<Warning>) {
+    let segments = &plan.segments;
+    if segments.len() > 1 {
+        let pauses: Vec<String> = segments
+            .iter()
+            .filter(|s| s.cause == SegmentCause::Pause)
+            .map(|s| format!("{:.3} s at {:.3} s", s.gap_s.unwrap_or(0.0), s.start_s))
+            .collect();
+        let resets = segments
+            .iter()
+            .filter(|s| s.cause == SegmentCause::ClockReset)
+            .count();
+        warnings.push(Warning {
+            code: WarningCode::Segmented,
+            message: format!(
+                "the record is {} segments ({} pause(s){}{}, {resets} clock reset(s)): each is weighted on its own from \
+                 rest, energies and fourth powers are summed, MTVV and peak are the maxima, and the gaps are not counted \
+                 in the duration",
+                segments.len(),
+                pauses.len(),
+                if pauses.is_empty() { "" } else { ": " },
+                pauses.join(", ")
+            ),
+        });
+    }
+    let filled: usize = segments.iter().map(|s| s.filled).sum();
+    if filled > 0 {
+        warnings.push(Warning {
+            code: WarningCode::SamplesFilled,
+            message: format!(
+                "{filled} sample(s) missing from the time grid (lost lines) were filled by linear interpolation"
+            ),
+        });
+    }
+    let duplicates: usize = segments.iter().map(|s| s.duplicates).sum();
+    if duplicates > 0 {
+        warnings.push(Warning {
+            code: WarningCode::DuplicateTimestamps,
+            message: format!(
+                "{duplicates} sample(s) carried the time stamp of the sample before them and were dropped"
+            ),
+        });
+    }
+    for s in segments
+        .iter()
+        .filter(|s| s.method == GridMethod::Consecutive && s.stamp_resolution_s > 0.0)
+        .take(1)
+    {
+        warnings.push(Warning {
+            code: WarningCode::TimestampsQuantised,
+            message: format!(
+                "the time stamps step by {:.6} s, coarser than half the {:.6} s sample interval (too few printed \
+                 digits, a slow clock or batched arrival times): samples are taken as consecutive and the rate is the \
+                 least-squares fit, {:.4} Hz",
+                s.stamp_resolution_s,
+                1.0 / s.sample_rate_hz,
+                s.sample_rate_hz
+            ),
+        });
+    }
 }
 
 /// |Σh| below which the steady part of the constant's response is treated as zero.
@@ -529,6 +961,10 @@ impl ConstantResponse {
     }
 }
 
+fn plan_len(plan: &SegmentPlan) -> usize {
+    plan.segments.last().map_or(0, |s| s.end_index)
+}
+
 fn validate_record(record: &Triaxial) -> Result<()> {
     if record.is_empty() {
         return Err(Error::InsufficientData {
@@ -605,16 +1041,15 @@ fn sample_rate_warnings(
     }
 }
 
-fn clipping_warnings(record: &Triaxial, range_m_s2: f64, warnings: &mut Vec<Warning>) {
-    let threshold = CLIPPING_FRACTION * range_m_s2;
-    for (axis, name) in record.axes().into_iter().zip(["x", "y", "z"]) {
-        let clipped = axis.iter().filter(|v| v.abs() >= threshold).count();
-        if clipped > 0 {
+fn clipping_warnings(count: &ClippingCount, warnings: &mut Vec<Warning>) {
+    for (clipped, name) in count.samples.iter().zip(["x", "y", "z"]) {
+        if *clipped > 0 {
             warnings.push(Warning {
                 code: WarningCode::Clipping,
                 message: format!(
-                    "{clipped} sample(s) on {name} at the sensor range limit ±{range_m_s2} m/s²: the signal was clipped \
-                     and peak, r.m.s. and VDV are underestimated"
+                    "{clipped} sample(s) on {name} at the sensor range limit ±{} m/s²: the signal was clipped \
+                     and peak, r.m.s. and VDV are underestimated",
+                    count.range_m_s2
                 ),
             });
         }

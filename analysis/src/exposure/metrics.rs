@@ -521,6 +521,10 @@ pub(crate) fn sum_of_fourth_powers(x: &[f64]) -> f64 {
 /// pass over the history (the history is weighted once and shared).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct WeightedMetrics {
+    /// Samples pushed, Σx² and Σx⁴: what segments of one record add up.
+    pub samples: usize,
+    pub sum_of_squares: f64,
+    pub sum_of_fourth_powers: f64,
     pub rms_m_s2: f64,
     pub peak_m_s2: f64,
     pub vdv_m_s1_75: f64,
@@ -593,6 +597,9 @@ impl WeightedMetricsScan {
             _ => scan.max_window_sum.map(|s| (s.max(0.0) / w as f64).sqrt()),
         };
         Ok(WeightedMetrics {
+            samples: self.samples,
+            sum_of_squares: scan.sum_of_squares,
+            sum_of_fourth_powers: scan.sum_of_fourth_powers,
             rms_m_s2: (scan.sum_of_squares / self.samples as f64).sqrt(),
             peak_m_s2: scan.peak,
             vdv_m_s1_75: (scan.sum_of_fourth_powers * self.sample_rate.period_s()).powf(0.25),

@@ -18,14 +18,13 @@ use super::extract::{AppJson, AppQuery};
 use super::samples::sample_error;
 use super::sessions::authorized_session;
 use super::streams::authorized_stream;
-use crate::analyses::{self, SOFTWARE_VERSION};
+use crate::analyses::{self, ExposureChoices, Measurement, SOFTWARE_VERSION};
 use crate::auth::Principal;
 use crate::auth::access::Need;
 use crate::db::{self, analyses::AnalysisKey, samples::StoredChunk, streams::Stream};
 use crate::domain::Calibration;
 use crate::samples;
 use crate::state::AppState;
-use crate::store::codec::SampleBlock;
 use crate::telemetry::Metrics;
 
 /// Routes of this module.
@@ -61,13 +60,21 @@ impl StreamSamples {
         })
     }
 
-    /// The samples decoded and calibrated: CPU work, for the CPU pool.
-    pub(crate) fn block(&self) -> ApiResult<SampleBlock> {
-        let mut block = samples::decode(&self.chunks).map_err(sample_error)?;
-        if let Some(c) = &self.calibration {
-            crate::calibration::apply(&mut block, c);
-        }
-        Ok(block)
+    /// The samples decoded, segmented, checked for clipping against `range_m_s2`
+    /// (raw values) and calibrated: CPU work, for the CPU pool.
+    pub(crate) fn measurement(
+        &self,
+        nominal_hz: f64,
+        range_m_s2: Option<f64>,
+    ) -> ApiResult<Measurement> {
+        let block = samples::decode(&self.chunks).map_err(sample_error)?;
+        Measurement::new(
+            block,
+            self.calibration.as_ref(),
+            Some(nominal_hz),
+            range_m_s2,
+        )
+        .map_err(stored_data_error)
     }
 }
 
@@ -79,10 +86,11 @@ pub(crate) async fn cached<F>(
     samples: &StreamSamples,
     kind: &str,
     parameters: Value,
+    range_m_s2: Option<f64>,
     compute: F,
 ) -> ApiResult<Value>
 where
-    F: FnOnce(analysis::signal::Triaxial) -> Result<Value, ApiError> + Send + 'static,
+    F: FnOnce(Measurement) -> Result<Value, ApiError> + Send + 'static,
 {
     let key = AnalysisKey {
         stream_id: Some(stream.id),
@@ -105,15 +113,20 @@ where
     let nominal = stream.sample_rate_hz;
     let result = state
         .run_cpu(move || {
-            let block = samples.block()?;
-            let rate = analyses::measured_rate_hz(&block, nominal);
-            let record = analyses::triaxial(&block, rate)?;
-            compute(record)
+            let measurement = samples.measurement(nominal, range_m_s2)?;
+            compute(measurement)
         })
         .await??;
     Metrics::add(&state.metrics.analyses_computed, 1);
     db::analyses::store(&state.db, &key, &result).await?;
     Ok(result)
+}
+
+/// Samples that were stored but cannot be analysed (frozen or non-finite times) are a
+/// failure of stored data, not of the request: 500, the cause logged.
+pub(crate) fn stored_data_error(e: analysis::Error) -> ApiError {
+    tracing::error!(error = %e, "stored samples cannot be analysed");
+    ApiError::internal(e)
 }
 
 pub(crate) fn to_value(v: impl Serialize) -> Result<Value, ApiError> {
@@ -133,6 +146,9 @@ pub struct ExposureQuery {
     /// `linear` (default) or `exponential` 1 s running r.m.s. for MTVV.
     #[param(value_type = Option<String>)]
     pub running_rms: Option<RunningRms>,
+    /// Seconds at the start of every segment filtered but not counted (settled
+    /// start; default 0: the meter convention, causal from rest).
+    pub exclude_start_s: Option<f64>,
 }
 
 /// The exposure document of a stream (design.md): per-axis weighted r.m.s., peak,
@@ -151,11 +167,26 @@ async fn stream_exposure(
     let kind = q.kind.unwrap_or(ExposureKind::HandArm);
     let hours = q.exposure_hours.unwrap_or(8.0);
     analysis::exposure::daily::check_exposure_hours("exposure_hours", hours)?;
-    let running = q.running_rms.unwrap_or(RunningRms::Linear);
+    let choices = ExposureChoices {
+        running_rms: q.running_rms.unwrap_or(RunningRms::Linear),
+        exclude_start_s: check_exclude_start(q.exclude_start_s)?,
+    };
     let samples = StreamSamples::load(&state, &stream).await?;
     Ok(Json(
-        exposure_document(&state, &stream, &samples, kind, hours, running).await?,
+        exposure_document(&state, &stream, &samples, kind, hours, choices).await?,
     ))
+}
+
+/// `exclude_start_s`: finite and ≥ 0, default 0.
+pub(crate) fn check_exclude_start(value: Option<f64>) -> ApiResult<f64> {
+    match value {
+        None => Ok(0.0),
+        Some(s) if s.is_finite() && (0.0..=3600.0).contains(&s) => Ok(s),
+        Some(s) => Err(ApiError::validation(
+            "exclude_start_s",
+            format!("must be a number of seconds between 0 and 3600, got {s}"),
+        )),
+    }
 }
 
 /// The stored or computed exposure document of a stream; clipping is checked against
@@ -166,7 +197,7 @@ pub(crate) async fn exposure_document(
     samples: &StreamSamples,
     kind: ExposureKind,
     hours: f64,
-    running: RunningRms,
+    choices: ExposureChoices,
 ) -> ApiResult<Value> {
     let range = match stream.sensor_id {
         Some(sid) => db::sensors::get(&state.db, sid)
@@ -174,15 +205,18 @@ pub(crate) async fn exposure_document(
             .map(|s| s.range_g * analysis::units::STANDARD_GRAVITY_M_S2),
         None => None,
     };
-    let parameters =
-        json!({"kind": kind, "exposure_hours": hours, "running_rms": running, "range_m_s2": range});
+    let parameters = json!({
+        "kind": kind, "exposure_hours": hours, "running_rms": choices.running_rms,
+        "exclude_start_s": choices.exclude_start_s, "range_m_s2": range,
+    });
     cached(
         state,
         stream,
         samples,
         "exposure",
         parameters,
-        move |record| to_value(analyses::exposure(&record, kind, hours, running, range)?),
+        range,
+        move |m| to_value(analyses::exposure(&m, kind, hours, choices)?),
     )
     .await
 }
@@ -239,7 +273,8 @@ async fn stream_spectrum(
         &samples,
         "spectrum",
         json!({"segment_len": len, "peaks": peaks}),
-        move |record| to_value(analyses::spectrum(&record, len, peaks)?),
+        None,
+        move |m| to_value(analyses::spectrum(&m, len, peaks)?),
     )
     .await?;
     Ok(Json(doc))
@@ -278,7 +313,8 @@ async fn stream_third_octave(
         &samples,
         "third_octave",
         json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
-        move |record| to_value(analyses::third_octave(&record, len, min_hz, max_hz)?),
+        None,
+        move |m| to_value(analyses::third_octave(&m, len, min_hz, max_hz)?),
     )
     .await?;
     Ok(Json(doc))
@@ -333,26 +369,28 @@ async fn session_transmissibility(
             "must be between 16 and 1048576",
         ));
     }
-    let a = samples::read(&state.db, input.id, None, None)
-        .await
-        .map_err(sample_error)?;
-    let b = samples::read(&state.db, output.id, None, None)
-        .await
-        .map_err(sample_error)?;
-    let (ra, rb) = (
-        analyses::measured_rate_hz(&a, input.sample_rate_hz),
-        analyses::measured_rate_hz(&b, output.sample_rate_hz),
+    let (input_samples, output_samples) = (
+        StreamSamples::load(&state, &input).await?,
+        StreamSamples::load(&state, &output).await?,
     );
+    let (input_rate, output_rate) = (input.sample_rate_hz, output.sample_rate_hz);
     let result = state
         .run_cpu(move || -> ApiResult<Value> {
-            let (a, b, rate) = analyses::align(&a, ra, &b, rb)?;
-            let pick = |s: &crate::store::SampleBlock| s.axes()[axis_index].to_vec();
+            let a = input_samples.measurement(input_rate, None)?;
+            let b = output_samples.measurement(output_rate, None)?;
+            let (xa, xb, rate, mismatch) = analyses::common_grid(&a, &b, axis_index)?;
+            if len > xa.len() {
+                return Err(ApiError::validation(
+                    "segment_len",
+                    format!("longer than the {} samples the two streams share", xa.len()),
+                ));
+            }
             let mut planner = analysis::spectrum::SpectrumPlanner::new();
             let config = analysis::spectrum::WelchConfig::hann(len);
             let t = analysis::spectrum::transmissibility(
                 &mut planner,
-                &pick(&a),
-                &pick(&b),
+                &xa,
+                &xb,
                 analysis::units::SampleRate::new(rate)?,
                 &config,
             )?;
@@ -361,6 +399,7 @@ async fn session_transmissibility(
             v["output"] = json!(output.id);
             v["axis"] = json!(axis);
             v["sample_rate_hz"] = json!(rate);
+            v["rate_mismatch_corrected_rel"] = json!(mismatch);
             Ok(v)
         })
         .await??;
@@ -450,9 +489,15 @@ pub(crate) async fn resolve_tasks(
                     .duration_h
                     .clamp(1e-3, analysis::exposure::daily::MAX_EXPOSURE_H);
                 let samples = StreamSamples::load(state, &stream).await?;
-                let doc =
-                    exposure_document(state, &stream, &samples, kind, hours, RunningRms::Linear)
-                        .await?;
+                let doc = exposure_document(
+                    state,
+                    &stream,
+                    &samples,
+                    kind,
+                    hours,
+                    ExposureChoices::default(),
+                )
+                .await?;
                 let value = match kind {
                     ExposureKind::HandArm => doc["a_hv_m_s2"].as_f64(),
                     ExposureKind::WholeBody => {

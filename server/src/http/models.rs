@@ -253,12 +253,16 @@ async fn compare_model(
     );
     let doc = state
         .run_cpu(move || -> ApiResult<Value> {
-            let out_block = out_samples.block()?;
-            let in_block = in_samples.map(|s| s.block()).transpose()?;
+            let out_measured = out_samples.measurement(out_rate, None)?;
+            let in_measured = match (in_samples, in_rate) {
+                (Some(s), Some(rate)) => Some(s.measurement(rate, None)?),
+                _ => None,
+            };
             let built = req.model.build()?;
             let solution = modal::solve(&built.model)?;
-            let rate = crate::analyses::measured_rate_hz(&out_block, out_rate);
-            let samples = out_block.axes()[axis].to_vec();
+            let record = out_measured.longest_record().map_err(crate::http::analyses::stored_data_error)?;
+            let rate = record.sample_rate.hz();
+            let samples = record.axes()[axis].to_vec();
             let n = samples.len();
             let len = req.segment_len.unwrap_or_else(|| 4096.min((n.next_power_of_two() / 2).max(16)));
             let fs = analysis::units::SampleRate::new(rate)?;
@@ -287,14 +291,13 @@ async fn compare_model(
                 "psd": {"frequency_hz": psd.frequency_hz, "psd_m2_s4_hz": psd.psd_m2_s4_hz},
                 "warnings": to_value(&solution.warnings)?,
             });
-            if let (Some(in_block), Some(in_rate)) = (in_block, in_rate) {
+            if let Some(in_measured) = in_measured {
                 let base = built.base.ok_or_else(|| ApiError::validation("model", "the transmissibility overlay needs a template with a base (sdof, chain)"))?;
-                let in_rate = crate::analyses::measured_rate_hz(&in_block, in_rate);
-                let (a, b, rate) = crate::analyses::align(&in_block, in_rate, &out_block, rate)?;
+                let (a, b, rate, _) = crate::analyses::common_grid(&in_measured, &out_measured, axis)?;
                 let measured = analysis::spectrum::transmissibility(
                     &mut planner,
-                    a.axes()[axis],
-                    b.axes()[axis],
+                    &a,
+                    &b,
                     analysis::units::SampleRate::new(rate)?,
                     &analysis::spectrum::WelchConfig::hann(len.min(a.len())),
                 )?;
@@ -305,8 +308,8 @@ async fn compare_model(
                 doc["transmissibility"] = serde_json::json!({
                     "frequency_hz": frequencies,
                     "model_magnitude": curve.magnitude,
-                    "measured_magnitude": measured.magnitude[1..],
-                    "coherence": measured.coherence[1..],
+                    "measured_magnitude": measured.magnitude.get(1..).unwrap_or_default(),
+                    "coherence": measured.coherence.get(1..).unwrap_or_default(),
                 });
             }
             Ok(doc)

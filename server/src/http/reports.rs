@@ -62,6 +62,10 @@ pub struct SessionReportQuery {
     pub kind: Option<ExposureKind>,
     /// Daily exposure time (h), default 8.
     pub exposure_hours: Option<f64>,
+    /// `linear` (default) or `exponential` (τ = 1 s, the "slow" average of
+    /// instruments) running r.m.s. for MTVV and its chart.
+    #[param(value_type = Option<String>)]
+    pub running_rms: Option<RunningRms>,
 }
 
 /// Daily report parameters.
@@ -202,7 +206,11 @@ async fn stream_inputs(
     };
     // The chunks are read once, for the three stored analyses and the charts.
     let samples = StreamSamples::load(state, &stream).await?;
-    let value = stored::exposure_document(state, &stream, &samples, kind, hours, running).await?;
+    let choices = crate::analyses::ExposureChoices {
+        running_rms: running,
+        ..Default::default()
+    };
+    let value = stored::exposure_document(state, &stream, &samples, kind, hours, choices).await?;
     let exposure: ExposureAssessment = serde_json::from_value(value).map_err(ApiError::internal)?;
     let (spectrum, third_octave) = match stored::segment_len(None, &stream) {
         Ok(len) => {
@@ -213,7 +221,8 @@ async fn stream_inputs(
                 &samples,
                 "spectrum",
                 json!({"segment_len": len, "peaks": peaks}),
-                move |r| stored::to_value(analyses::spectrum(&r, len, peaks)?),
+                None,
+                move |m| stored::to_value(analyses::spectrum(&m, len, peaks)?),
             )
             .await;
             let (min_hz, max_hz) = (1.0, 400.0);
@@ -223,7 +232,8 @@ async fn stream_inputs(
                 &samples,
                 "third_octave",
                 json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
-                move |r| stored::to_value(analyses::third_octave(&r, len, min_hz, max_hz)?),
+                None,
+                move |m| stored::to_value(analyses::third_octave(&m, len, min_hz, max_hz)?),
             )
             .await;
             (optional(spectrum)?, optional(bands)?)
@@ -236,11 +246,10 @@ async fn stream_inputs(
     // Decoding and the chart series are CPU work: off the async runtime.
     let (time_history, running_rms) = state
         .run_cpu(move || -> ApiResult<_> {
-            let block = samples.block()?;
-            let rate = analyses::measured_rate_hz(&block, nominal_rate_hz);
+            let m = samples.measurement(nominal_rate_hz, None)?;
             Ok((
-                report::time_history(&block)?,
-                report::running_rms(&block, rate, &for_charts)?,
+                report::time_history(&m.block)?,
+                report::running_rms(&m, &for_charts)?,
             ))
         })
         .await??;
@@ -277,7 +286,7 @@ async fn session_report(
     let kind = q.kind.unwrap_or(ExposureKind::HandArm);
     let hours = q.exposure_hours.unwrap_or(8.0);
     analysis::exposure::daily::check_exposure_hours("exposure_hours", hours)?;
-    let running = RunningRms::Linear;
+    let running = q.running_rms.unwrap_or(RunningRms::Linear);
     let subject = db::subjects::get(&state.db, session.subject_id)
         .await?
         .ok_or_else(|| ApiError::not_found("subject"))?;

@@ -12,4 +12,5 @@ mod openapi;
 mod replicas;
 mod reports;
 mod samples;
+mod timebase;
 mod validation;

@@ -22,6 +22,7 @@ export async function view(id) {
       <a class="button secondary" href="/api/v1/sessions/${id}/report?format=html" target="_blank" rel="noopener">HTML report</a>
       <label>Exposure <select id="kind"><option value="hand-arm">hand-arm (ISO 5349)</option><option value="whole-body">whole-body (ISO 2631)</option></select></label>
       <label>Daily duration (h) <input id="exposure-hours" type="number" min="0.01" max="24" step="0.25" value="8" class="short"></label>
+      <label>MTVV <select id="running-rms"><option value="linear">linear 1 s window</option><option value="exponential">exponential τ = 1 s ("slow")</option></select></label>
     </div>
     ${streams.length === 0 ? `<p>No streams yet: <a href="#/sessions/${id}/upload">upload a capture</a> or stream one live.</p>` : ''}
     <div id="streams"></div>
@@ -62,6 +63,15 @@ export async function view(id) {
   const refresh = () => cards.forEach(([st, el]) => exposure(st, el));
   main.querySelector('#kind').addEventListener('change', refresh);
   main.querySelector('#exposure-hours').addEventListener('change', refresh);
+  main.querySelector('#running-rms').addEventListener('change', () => {
+    refresh();
+    const running = document.getElementById('running-rms').value;
+    for (const a of main.querySelectorAll('a[href*="/report?"]')) {
+      const url = new URL(a.getAttribute('href'), location.origin);
+      url.searchParams.set('running_rms', running);
+      a.setAttribute('href', url.pathname + url.search);
+    }
+  });
   refresh();
   const tf = main.querySelector('#transmissibility');
   if (tf) tf.addEventListener('submit', (e) => {
@@ -73,9 +83,11 @@ export async function view(id) {
 async function exposure(st, el) {
   const kind = document.getElementById('kind').value;
   const h = Number(document.getElementById('exposure-hours').value) || 8;
+  const running = document.getElementById('running-rms').value;
   el.innerHTML = '<p class="pending">computing exposure…</p>';
   try {
-    const e = await api('GET', `/streams/${st.id}/exposure${qs({ kind, exposure_hours: h })}`);
+    const e = await api('GET', `/streams/${st.id}/exposure${qs({ kind, exposure_hours: h, running_rms: running })}`);
+    const segs = e.segments ?? [];
     const d = e.daily ?? {};
     const value = kind === 'hand-arm' ? `a_hv ${num(e.a_hv_m_s2)} m/s²` : `a_w ${num(Math.max(...['x', 'y', 'z'].map((a) => (e.axes?.[a]?.weighted_rms_m_s2 ?? 0) * (e.axes?.[a]?.k ?? 1))))} m/s²`;
     const [eav, elv] = VALUES[kind];
@@ -88,6 +100,7 @@ async function exposure(st, el) {
         ${kind === 'whole-body' ? `<tr><th scope="row">VDV</th><td>${num(d.vdv_m_s1_75)} m/s<sup>1.75</sup></td></tr>` : ''}
         <tr><th scope="row">Time allowed before action value</th><td>${hours(d.time_to_action_value_h)}</td></tr>
         <tr><th scope="row">Time allowed before limit value</th><td>${hours(d.time_to_limit_value_h)}</td></tr>
+        <tr><th scope="row">Analysed</th><td>${num(e.duration_s, 1)} s at ${num(e.sample_rate_hz, 2)} Hz${segs.length > 1 ? ` in ${segs.length} segments (pauses or resets split the record)` : ''}</td></tr>
       </tbody></table>
       ${e.warnings?.length ? `<details><summary>${e.warnings.length} warning${e.warnings.length === 1 ? '' : 's'}</summary><ul>${e.warnings.map((w) => `<li>${esc(w.message)}</li>`).join('')}</ul></details>` : '<p class="hint">No warnings.</p>'}`;
   } catch (err) {

@@ -22,7 +22,15 @@
 //! With none of these there is no time base (`t_s` is empty and a warning says
 //! so). Times are relative: the first sample is at 0 s. Across a board reset the
 //! gap is not bridged: each segment restarts its own clock, placed after the
-//! previous one by its arrival time when known, else one period later (warned).
+//! previous one by its arrival time when known, else [`RESET_GAP_S`] later
+//! (warned), so that the analyses' segmentation (`analysis::timebase`) splits
+//! there whether it reads the capture or the stored stream.
+//!
+//! Arrival times are split at pauses as the analyses split them
+//! ([`analysis::timebase::plan_segments`]), and their fitted rate wins over a
+//! declared one once they span [`MEASURED_RATE_MIN_SPAN_S`] (a stream declared
+//! at 400 Hz whose lines arrive at 29 Hz is stored at 29 Hz, and warned), so an
+//! upload and `vibrolab analyze` of one file give one verdict.
 
 use analysis::units::SampleRate;
 use serde::{Deserialize, Serialize};
@@ -37,6 +45,14 @@ pub const RESTART_BACKSTEP_S: f64 = 1.0;
 pub const GAP_WARNING_S: f64 = 1.0;
 /// Relative disagreement between the nominal and the measured rate that is warned.
 pub const RATE_MISMATCH_REL: f64 = 0.05;
+/// Arrival times spanning at least this long measure the rate better than a
+/// declaration: the fitted rate is used, s.
+pub const MEASURED_RATE_MIN_SPAN_S: f64 = 2.0;
+/// After a board reset whose duration is unknown, the next segment starts this
+/// long after the last sample, s: the UNO's bootloader alone waits about 1 s
+/// after a reset (formats.md §1), so this is a lower bound, and a gap this long
+/// is seen as a pause by every analysis (the segments are never joined).
+pub const RESET_GAP_S: f64 = 1.0;
 
 /// The clock a printed time column counts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -209,13 +225,23 @@ pub(crate) fn resolve(inputs: &TimeInputs<'_>, n: usize) -> Resolved {
         from_arrivals(&arrivals, &segments, inputs.nominal, &mut resolved);
     } else if let Some(rate) = inputs.nominal {
         resolved.source = TimeSource::NominalRate;
-        resolved.t_s = (0..n).map(|i| i as f64 * rate.period_s()).collect();
+        resolved.t_s = Vec::with_capacity(n);
+        for (k, seg) in segments.iter().enumerate() {
+            let start_s = if k == 0 {
+                0.0
+            } else {
+                resolved.t_s.last().copied().unwrap_or(0.0) + RESET_GAP_S.max(rate.period_s())
+            };
+            resolved
+                .t_s
+                .extend((0..seg.len()).map(|i| start_s + i as f64 * rate.period_s()));
+        }
         if segments.len() > 1 {
             resolved.warnings.push(Warning::new(
                 WarningCode::ResetGapUnknown,
                 format!(
-                    "{} board resets: without timestamps the time lost in each reset is unknown, \
-                     segments are joined one period apart",
+                    "{} board resets: without timestamps the time lost in each reset is unknown; \
+                     each segment starts {RESET_GAP_S} s after the previous one (a lower bound) and is analysed on its own",
                     segments.len() - 1
                 ),
             ));
@@ -275,7 +301,7 @@ fn from_device(
                     Some(a) => (a[seg.start] - a[0]).max(earliest),
                     None => {
                         unknown_gaps += 1;
-                        earliest
+                        previous + RESET_GAP_S.max(period_s)
                     }
                 }
             }
@@ -288,7 +314,10 @@ fn from_device(
     if unknown_gaps > 0 {
         resolved.warnings.push(Warning::new(
             WarningCode::ResetGapUnknown,
-            format!("{unknown_gaps} clock restarts without arrival times: segments are joined one period apart"),
+            format!(
+                "{unknown_gaps} clock restarts without arrival times: each segment starts {RESET_GAP_S} s after the \
+                 previous one (a lower bound) and is analysed on its own"
+            ),
         ));
     }
 }
@@ -299,9 +328,21 @@ fn from_arrivals(
     nominal: Option<SampleRate>,
     resolved: &mut Resolved,
 ) {
-    // Pooled least-squares slope of arrival time against the index within each segment.
-    let (mut sxy, mut sxx, mut span_s) = (0.0, 0.0, 0.0);
+    // Each reset segment split again at pauses of the arrivals (a stalled sketch).
+    let mut stretches: Vec<std::ops::Range<usize>> = Vec::new();
     for seg in segments {
+        match analysis::timebase::plan_segments(&arrivals[seg.clone()]) {
+            Ok(plan) => stretches.extend(
+                plan.segments
+                    .iter()
+                    .map(|p| seg.start + p.start_index..seg.start + p.end_index),
+            ),
+            Err(_) => stretches.push(seg.clone()),
+        }
+    }
+    // Pooled least-squares slope of arrival time against the index within each stretch.
+    let (mut sxy, mut sxx, mut span_s) = (0.0, 0.0, 0.0);
+    for seg in &stretches {
         let a = &arrivals[seg.clone()];
         let m = a.len() as f64;
         let j_mean = (m - 1.0) / 2.0;
@@ -314,12 +355,15 @@ fn from_arrivals(
     }
     let fitted_period_s = (sxx > 0.0 && sxy > 0.0).then(|| sxy / sxx);
     let period_s = match (nominal, fitted_period_s) {
-        (Some(rate), fitted) => {
-            if let Some(fitted) = fitted {
-                check_nominal(nominal, 1.0 / fitted, span_s, resolved);
+        (Some(rate), Some(fitted)) => {
+            check_nominal(nominal, 1.0 / fitted, span_s, resolved);
+            if span_s >= MEASURED_RATE_MIN_SPAN_S {
+                fitted
+            } else {
+                rate.period_s()
             }
-            rate.period_s()
         }
+        (Some(rate), None) => rate.period_s(),
         (None, Some(fitted)) => fitted,
         (None, None) => {
             resolved.warnings.push(Warning::new(
@@ -332,7 +376,7 @@ fn from_arrivals(
     resolved.source = TimeSource::ArrivalTimes;
     resolved.sample_rate_hz = Some(1.0 / period_s);
     let mut t_abs = Vec::with_capacity(arrivals.len());
-    for seg in segments {
+    for seg in &stretches {
         let a = &arrivals[seg.clone()];
         let envelope = a
             .iter()
@@ -368,8 +412,13 @@ fn check_nominal(
         resolved.warnings.push(Warning::new(
             WarningCode::NominalRateMismatch,
             format!(
-                "the stream was declared at {} Hz but the samples arrive at {measured_hz:.2} Hz",
-                rate.hz()
+                "the stream was declared at {} Hz but the samples arrive at {measured_hz:.2} Hz{}",
+                rate.hz(),
+                if span_s >= MEASURED_RATE_MIN_SPAN_S {
+                    "; the measured rate is used"
+                } else {
+                    ""
+                }
             ),
         ));
     }
