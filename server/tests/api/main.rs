@@ -6,6 +6,7 @@ mod access;
 mod analyses;
 mod calibration;
 mod crud;
+mod exporters;
 mod helpers;
 mod ingest;
 mod openapi;
