@@ -259,10 +259,7 @@ fn print_exposure(doc: &analysis::exposure::ExposureAssessment, capture: &Captur
         doc.sample_rate_hz,
         doc.duration_s,
         doc.segments.len(),
-        capture
-            .format
-            .map(|f| snake(f))
-            .unwrap_or_else(|| "none".into()),
+        capture.format.map(snake).unwrap_or_else(|| "none".into()),
         capture.rejected_count,
         capture.lines,
     );

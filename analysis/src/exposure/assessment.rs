@@ -998,7 +998,7 @@ fn sample_rate_warnings(
             warnings.push(Warning {
                 code: WarningCode::SampleRateBelowBand,
                 message: format!(
-                    "fs/2 = {nyquist_hz} Hz is below the {} band limit of {upper_hz:.1} Hz: vibration between them \
+                    "fs/2 = {nyquist_hz:.1} Hz is below the {} band limit of {upper_hz:.1} Hz: vibration between them \
                      is not measured and the weighted values may be underestimated",
                     w.name()
                 ),
@@ -1033,7 +1033,7 @@ fn sample_rate_warnings(
         warnings.push(Warning {
             code: WarningCode::SampleRateIndicative,
             message: format!(
-                "fs = {} Hz is below {recommended_hz} Hz: {} results are indicative. {clause}",
+                "fs = {:.1} Hz is below {recommended_hz} Hz: {} results are indicative. {clause}",
                 fs.hz(),
                 kind.name()
             ),
