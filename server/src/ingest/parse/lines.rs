@@ -5,6 +5,10 @@
 //! empty line in between. A line is emitted as soon as its terminator arrives;
 //! an LF right after a CR is swallowed even when it comes in the next chunk.
 //! Wrong-baud garbage is not UTF-8, so the splitter works on bytes only.
+//!
+//! Terminators are found with `memchr`; a line that lies inside one chunk is
+//! emitted as a borrowed slice of it, so splitting allocates nothing per line.
+//! Only a line cut by a chunk boundary is carried, in one reused buffer.
 
 /// Longest line kept, in bytes. Real sketch lines are < 100 bytes; a longer run
 /// without a terminator is garbage and is cut so memory stays bounded.
@@ -12,11 +16,11 @@ pub(crate) const MAX_LINE_BYTES: usize = 1024;
 
 /// One line as it came off the wire, without its terminator.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct RawLine {
+pub(crate) struct RawLine<'a> {
     /// 1-based line number.
     pub number: u64,
     /// The bytes, at most [`MAX_LINE_BYTES`].
-    pub bytes: Vec<u8>,
+    pub bytes: &'a [u8],
     /// True when the line was longer than [`MAX_LINE_BYTES`] and was cut.
     pub truncated: bool,
     /// True when the line ended with a terminator (false only for the last line).
@@ -28,10 +32,14 @@ pub(crate) struct RawLine {
 /// Splits a byte stream into [`RawLine`]s, chunk by chunk.
 #[derive(Debug, Default)]
 pub(crate) struct LineSplitter {
-    current: Vec<u8>,
-    current_len: usize,
-    current_arrival_s: Option<f64>,
+    /// The start of a line cut by a chunk boundary (at most [`MAX_LINE_BYTES`]).
+    carried: Vec<u8>,
+    /// Its full length so far.
+    carried_len: usize,
+    carried_arrival_s: Option<f64>,
+    /// A line is being carried.
     started: bool,
+    /// The last byte seen was a CR: an LF first in the next chunk is its pair.
     after_cr: bool,
     next_number: u64,
 }
@@ -45,40 +53,54 @@ impl LineSplitter {
     }
 
     /// Feeds one chunk; `emit` is called once per completed line, in order.
-    pub fn feed(&mut self, bytes: &[u8], arrival_s: Option<f64>, emit: &mut impl FnMut(RawLine)) {
-        for &byte in bytes {
-            if self.after_cr {
-                self.after_cr = false;
-                if byte == b'\n' {
-                    continue;
-                }
+    pub fn feed(
+        &mut self,
+        bytes: &[u8],
+        arrival_s: Option<f64>,
+        emit: &mut impl FnMut(RawLine<'_>),
+    ) {
+        let mut rest = bytes;
+        if self.after_cr && !rest.is_empty() {
+            self.after_cr = false;
+            if rest[0] == b'\n' {
+                rest = &rest[1..];
             }
-            match byte {
-                b'\n' | b'\r' => {
-                    self.after_cr = byte == b'\r';
-                    if !self.started {
-                        self.current_arrival_s = arrival_s;
-                    }
-                    emit(self.take(true));
-                }
-                _ => {
-                    if !self.started {
-                        self.started = true;
-                        self.current_arrival_s = arrival_s;
-                    }
-                    if self.current.len() < MAX_LINE_BYTES {
-                        self.current.push(byte);
-                    }
-                    self.current_len = self.current_len.saturating_add(1);
+        }
+        while !rest.is_empty() {
+            let Some(end) = memchr::memchr2(b'\n', b'\r', rest) else {
+                self.carry(rest, arrival_s);
+                break;
+            };
+            let line = &rest[..end];
+            if self.started {
+                self.carry(line, arrival_s);
+                self.emit_carried(true, emit);
+            } else {
+                emit(RawLine {
+                    number: self.next_number,
+                    bytes: &line[..line.len().min(MAX_LINE_BYTES)],
+                    truncated: line.len() > MAX_LINE_BYTES,
+                    terminated: true,
+                    arrival_s,
+                });
+                self.next_number += 1;
+            }
+            let cr = rest[end] == b'\r';
+            rest = &rest[end + 1..];
+            if cr {
+                match rest.first() {
+                    Some(b'\n') => rest = &rest[1..],
+                    Some(_) => {}
+                    None => self.after_cr = true,
                 }
             }
         }
     }
 
     /// Ends the stream: a last line without terminator is emitted if non-empty.
-    pub fn finish(&mut self, emit: &mut impl FnMut(RawLine)) {
+    pub fn finish(&mut self, emit: &mut impl FnMut(RawLine<'_>)) {
         if self.started {
-            emit(self.take(false));
+            self.emit_carried(false, emit);
         }
     }
 
@@ -87,18 +109,29 @@ impl LineSplitter {
         self.next_number - 1
     }
 
-    fn take(&mut self, terminated: bool) -> RawLine {
-        let line = RawLine {
+    fn carry(&mut self, bytes: &[u8], arrival_s: Option<f64>) {
+        if !self.started {
+            self.started = true;
+            self.carried_arrival_s = arrival_s;
+        }
+        let room = MAX_LINE_BYTES.saturating_sub(self.carried.len());
+        self.carried
+            .extend_from_slice(&bytes[..bytes.len().min(room)]);
+        self.carried_len = self.carried_len.saturating_add(bytes.len());
+    }
+
+    fn emit_carried(&mut self, terminated: bool, emit: &mut impl FnMut(RawLine<'_>)) {
+        emit(RawLine {
             number: self.next_number,
-            bytes: std::mem::take(&mut self.current),
-            truncated: self.current_len > MAX_LINE_BYTES,
+            bytes: &self.carried,
+            truncated: self.carried_len > MAX_LINE_BYTES,
             terminated,
-            arrival_s: self.current_arrival_s.take(),
-        };
+            arrival_s: self.carried_arrival_s.take(),
+        });
         self.next_number += 1;
-        self.current_len = 0;
+        self.carried.clear();
+        self.carried_len = 0;
         self.started = false;
-        line
     }
 }
 
@@ -109,7 +142,7 @@ mod tests {
     fn split(chunks: &[&[u8]]) -> Vec<(u64, Vec<u8>)> {
         let mut splitter = LineSplitter::new();
         let mut out = Vec::new();
-        let mut emit = |line: RawLine| out.push((line.number, line.bytes));
+        let mut emit = |line: RawLine<'_>| out.push((line.number, line.bytes.to_vec()));
         for chunk in chunks {
             splitter.feed(chunk, None, &mut emit);
         }
@@ -127,8 +160,22 @@ mod tests {
     }
 
     #[test]
+    fn any_chunking_splits_like_one_chunk() {
+        let text: &[u8] = b"t,x\r\n1,2\n\n3,4\r5,6\n\r7,8\r\n\r\n9";
+        let whole = split(&[text]);
+        for cut in 0..=text.len() {
+            assert_eq!(split(&[&text[..cut], &text[cut..]]), whole, "cut at {cut}");
+        }
+        let bytewise: Vec<&[u8]> = text.chunks(1).collect();
+        assert_eq!(split(&bytewise), whole);
+    }
+
+    #[test]
     fn crlf_split_across_chunks_is_one_ending() {
         let lines = split(&[b"a\r", b"\nb\r", b"\n"]);
+        assert_eq!(lines, vec![(1, b"a".to_vec()), (2, b"b".to_vec())]);
+        // An empty chunk between CR and LF changes nothing.
+        let lines = split(&[b"a\r", b"", b"\nb"]);
         assert_eq!(lines, vec![(1, b"a".to_vec()), (2, b"b".to_vec())]);
     }
 
@@ -142,13 +189,33 @@ mod tests {
     #[test]
     fn long_lines_are_cut_and_flagged() {
         let long = vec![b'7'; MAX_LINE_BYTES + 10];
+        for chunks in [
+            vec![&long[..], b"\nok\n"],
+            vec![&long[..500], &long[500..], b"\nok\n"],
+        ] {
+            let mut splitter = LineSplitter::new();
+            let mut out = Vec::new();
+            for c in chunks {
+                splitter.feed(c, None, &mut |l| out.push((l.truncated, l.bytes.len())));
+            }
+            assert_eq!(out, vec![(true, MAX_LINE_BYTES), (false, 2)]);
+        }
+        // Inside one chunk too.
+        let mut inside = long.clone();
+        inside.extend_from_slice(b"\nok\n");
+        let mut out = Vec::new();
+        LineSplitter::new().feed(&inside, None, &mut |l| {
+            out.push((l.truncated, l.bytes.len()))
+        });
+        assert_eq!(out, vec![(true, MAX_LINE_BYTES), (false, 2)]);
+    }
+
+    #[test]
+    fn a_line_arrives_with_its_first_byte() {
         let mut splitter = LineSplitter::new();
         let mut out = Vec::new();
-        splitter.feed(&long, None, &mut |l| out.push(l));
-        splitter.feed(b"\nok\n", None, &mut |l| out.push(l));
-        assert_eq!(out.len(), 2);
-        assert!(out[0].truncated);
-        assert_eq!(out[0].bytes.len(), MAX_LINE_BYTES);
-        assert!(!out[1].truncated);
+        splitter.feed(b"ab", Some(1.0), &mut |l| out.push(l.arrival_s));
+        splitter.feed(b"c\nd\n", Some(2.0), &mut |l| out.push(l.arrival_s));
+        assert_eq!(out, vec![Some(1.0), Some(2.0)]);
     }
 }

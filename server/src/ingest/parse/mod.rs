@@ -527,6 +527,18 @@ const DUPLICATE_WARNING_FRACTION: f64 = 0.2;
 /// Largest step between line 1 and line 2 timestamps for line 1 to be trusted, s.
 const FIRST_LINE_MAX_STEP_S: f64 = 1.0;
 
+/// A line holding control characters (tab aside) is not text a sketch printed.
+/// Printable ASCII, the usual case, is settled in one pass over the bytes.
+fn has_control_characters(text: &str) -> bool {
+    if text
+        .bytes()
+        .all(|b| (0x20..0x7f).contains(&b) || b == b'\t')
+    {
+        return false;
+    }
+    text.chars().any(|c| c.is_control() && c != '\t')
+}
+
 #[derive(Debug)]
 struct Pending {
     number: u64,
@@ -749,22 +761,21 @@ impl Parser {
     }
 
     fn feed_chunk(&mut self, bytes: &[u8], arrival_s: Option<f64>) {
-        let mut lines = Vec::new();
-        self.splitter
-            .feed(bytes, arrival_s, &mut |line| lines.push(line));
-        for line in lines {
-            self.handle_line(line);
-        }
+        // The splitter lends each line out of `bytes`; it is set aside meanwhile so
+        // the lines can be handled as they are found, with no copy.
+        let mut splitter = std::mem::take(&mut self.splitter);
+        splitter.feed(bytes, arrival_s, &mut |line| self.handle_line(line));
+        self.splitter = splitter;
     }
 
     /// Ends the input and returns the parse result.
     pub fn finish(mut self) -> ParsedCapture {
-        let mut last = None;
-        self.splitter.finish(&mut |line| last = Some(line));
-        if let Some(line) = last {
+        let mut splitter = std::mem::take(&mut self.splitter);
+        splitter.finish(&mut |line| {
             self.unterminated_last = true;
             self.handle_line(line);
-        }
+        });
+        self.splitter = splitter;
         if self.grammar.is_none() && !self.pending.is_empty() {
             self.decide(true);
         }
@@ -774,13 +785,13 @@ impl Parser {
         self.build()
     }
 
-    fn handle_line(&mut self, line: RawLine) {
+    fn handle_line(&mut self, line: RawLine<'_>) {
         if line.truncated {
-            return self.reject(line.number, RejectReason::LineTooLong, &line.bytes);
+            return self.reject(line.number, RejectReason::LineTooLong, line.bytes);
         }
-        let text = match std::str::from_utf8(&line.bytes) {
-            Ok(text) if !text.chars().any(|c| c.is_control() && c != '\t') => text,
-            _ => return self.reject(line.number, RejectReason::NotText, &line.bytes),
+        let text = match std::str::from_utf8(line.bytes) {
+            Ok(text) if !has_control_characters(text) => text,
+            _ => return self.reject(line.number, RejectReason::NotText, line.bytes),
         };
         let (text, arrival_s) = match serial_monitor::strip_prefix(text) {
             Some((seconds_of_day, rest)) => {
@@ -796,15 +807,14 @@ impl Parser {
             }
             return;
         }
-        let pending = Pending {
-            number: line.number,
-            text: text.to_string(),
-            arrival_s,
-        };
         if self.grammar.is_some() {
-            self.apply(pending);
+            self.apply(line.number, text, arrival_s);
         } else {
-            self.pending.push(pending);
+            self.pending.push(Pending {
+                number: line.number,
+                text: text.to_string(),
+                arrival_s,
+            });
             self.decide(self.pending.len() >= detect::DETECTION_WINDOW);
         }
     }
@@ -820,7 +830,7 @@ impl Parser {
                 self.clock = grammar.clock().map(ClockTracker::new);
                 self.grammar = Some(grammar);
                 for pending in std::mem::take(&mut self.pending) {
-                    self.apply(pending);
+                    self.apply(pending.number, &pending.text, pending.arrival_s);
                 }
             }
             None if force => {
@@ -836,16 +846,12 @@ impl Parser {
         }
     }
 
-    fn apply(&mut self, line: Pending) {
+    fn apply(&mut self, number: u64, text: &str, arrival_s: Option<f64>) {
         let Some(grammar) = self.grammar.as_mut() else {
-            return self.reject(
-                line.number,
-                RejectReason::FormatNotDetected,
-                line.text.as_bytes(),
-            );
+            return self.reject(number, RejectReason::FormatNotDetected, text.as_bytes());
         };
-        let kind = grammar.classify(&line.text);
-        let first = line.number == 1;
+        let kind = grammar.classify(text);
+        let first = number == 1;
         match kind {
             LineKind::Banner | LineKind::Header => {
                 let reason = if kind == LineKind::Banner {
@@ -853,7 +859,7 @@ impl Parser {
                 } else {
                     RejectReason::CsvHeader
                 };
-                self.reject(line.number, reason, line.text.as_bytes());
+                self.reject(number, reason, text.as_bytes());
                 if let Some(held) = self.held.take() {
                     self.accept(held.number, held.sample, held.arrival_s, &held.text);
                 }
@@ -869,34 +875,26 @@ impl Parser {
                     self.clock = grammar.clock().map(ClockTracker::new);
                 }
             }
-            LineKind::Event => {
-                self.reject(line.number, RejectReason::SensorEvent, line.text.as_bytes())
-            }
+            LineKind::Event => self.reject(number, RejectReason::SensorEvent, text.as_bytes()),
             LineKind::Reject(reason) => {
                 let reason = if first {
                     RejectReason::PartialFirstLine
                 } else {
                     reason
                 };
-                self.reject(line.number, reason, line.text.as_bytes());
+                self.reject(number, reason, text.as_bytes());
             }
             LineKind::Sample(sample) if first => match self.options.first_line {
                 FirstLinePolicy::Drop => {
-                    self.reject(
-                        line.number,
-                        RejectReason::PartialFirstLine,
-                        line.text.as_bytes(),
-                    );
+                    self.reject(number, RejectReason::PartialFirstLine, text.as_bytes());
                 }
-                FirstLinePolicy::Keep => {
-                    self.accept(line.number, sample, line.arrival_s, &line.text)
-                }
+                FirstLinePolicy::Keep => self.accept(number, sample, arrival_s, text),
                 FirstLinePolicy::Auto => {
                     self.held = Some(Held {
-                        number: line.number,
+                        number: number,
                         sample,
-                        arrival_s: line.arrival_s,
-                        text: line.text,
+                        arrival_s: arrival_s,
+                        text: text.to_string(),
                     });
                 }
             },
@@ -912,7 +910,7 @@ impl Parser {
                         );
                     }
                 }
-                self.accept(line.number, sample, line.arrival_s, &line.text);
+                self.accept(number, sample, arrival_s, text);
             }
         }
     }
