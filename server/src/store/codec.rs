@@ -1132,6 +1132,40 @@ mod tests {
         block
     }
 
+    /// The blocks whose version-1 chunks are committed in `testdata/`: a short
+    /// one (uniform time, fixed predictors, a decimal quantum) and a longer one
+    /// (jittered time in µs deltas, LPC on a tone, ADXL345 counts).
+    fn golden_v1_blocks() -> [(SampleBlock, f64, &'static [u8]); 2] {
+        let short = SampleBlock::new(
+            (0..12).map(|i| 100.0 + f64::from(i) / 400.0).collect(),
+            (0..12).map(|i| f64::from(i * 7 - 40) / 100.0).collect(),
+            (0..12).map(|i| f64::from(-i) / 100.0).collect(),
+            (0..12).map(|i| f64::from(981 + i % 3) / 100.0).collect(),
+        )
+        .unwrap();
+        let mut tone = uniform_block(300, 1000.0, |i| {
+            let phase = 2.0 * std::f64::consts::PI * 37.0 * i as f64 / 1000.0;
+            let v = (900.0 * phase.sin()).round() as i64;
+            [v, -v / 3 + (i % 5) as i64, 256 + (i % 2) as i64]
+        });
+        for (i, t) in tone.t_s.iter_mut().enumerate() {
+            *t = 3.0 + (i as f64 * 1.0 + if i % 4 == 0 { 0.25 } else { 0.0 }) * 1e-3;
+        }
+        [
+            (short, 0.01, include_bytes!("testdata/codec_v1_short.bin")),
+            (tone, LSB_M_S2, include_bytes!("testdata/codec_v1_tone.bin")),
+        ]
+    }
+
+    #[test]
+    fn version_1_chunks_are_committed_as_this_encoder_writes_them() {
+        // The golden chunks that later codec versions must keep decoding.
+        for (block, quantum, golden) in golden_v1_blocks() {
+            assert_eq!(encode_chunk(&block, quantum).unwrap(), golden);
+            assert_eq!(decode_chunk(golden).unwrap().axes(), block.axes());
+        }
+    }
+
     #[test]
     fn crc32_check_value() {
         // The standard CRC-32 check value (Rocksoft model, "CRC-32/ISO-HDLC").
