@@ -119,8 +119,6 @@ pub fn ingest_text_batch(data: &[u8]) {
     }
 }
 
-const HEADER_LEN: usize = 45;
-
 fn crc32(bytes: &[u8]) -> u32 {
     // CRC-32/ISO-HDLC, bitwise (the codec uses a table; the value is the same).
     !bytes.iter().fold(!0u32, |mut crc, &b| {
@@ -136,19 +134,27 @@ fn crc32(bytes: &[u8]) -> u32 {
     })
 }
 
-/// The chunk codec's decoder on stored bytes. With the first byte odd, the length
-/// field and CRC-32 trailer are fixed up first, so that mutations reach the zstd
-/// payload, the varints and the predictors instead of stopping at the checksum.
+/// The chunk codec's decoder on stored bytes. With the first byte odd, the
+/// length field and CRC-32 trailer are fixed up first (for codec version 2 if
+/// the first byte has bit 1 set, else version 1), so that mutations reach the
+/// zstd payload, the varints, the column kinds and the predictors instead of
+/// stopping at the checksum.
 pub fn codec_decode(data: &[u8]) {
     let Some((&mode, rest)) = data.split_first() else {
         return;
     };
+    // Header length and offset of the compressed length, per version.
+    let (version, header_len, length_at) = if mode & 2 != 0 {
+        (2u8, 48, 44)
+    } else {
+        (1u8, 45, 41)
+    };
     let mut chunk = rest.to_vec();
-    if mode & 1 == 1 && chunk.len() >= HEADER_LEN {
+    if mode & 1 == 1 && chunk.len() >= header_len {
         chunk[..4].copy_from_slice(&MAGIC);
-        chunk[4] = 1;
-        let compressed = (chunk.len() - HEADER_LEN) as u32;
-        chunk[41..45].copy_from_slice(&compressed.to_le_bytes());
+        chunk[4] = version;
+        let compressed = (chunk.len() - header_len) as u32;
+        chunk[length_at..length_at + 4].copy_from_slice(&compressed.to_le_bytes());
         let crc = crc32(&chunk);
         chunk.extend_from_slice(&crc.to_le_bytes());
     }
@@ -160,8 +166,11 @@ pub fn codec_decode(data: &[u8]) {
     }
 }
 
-/// The chunk codec round trip: any block of quantised values with non-decreasing
-/// times encodes, and decodes to the same values and to within 0.5 µs in time.
+/// The chunk codec round trip: any block of finite values with non-decreasing
+/// times encodes, and decodes to the same values bit for bit and to within
+/// 0.5 µs in time. The first byte picks the quantum, uniform or stepped time,
+/// and whether x takes arbitrary `f64` bit patterns (off any grid) instead of
+/// counts.
 pub fn codec_roundtrip(data: &[u8]) {
     let Some((&q, rest)) = data.split_first() else {
         return;
@@ -169,6 +178,7 @@ pub fn codec_roundtrip(data: &[u8]) {
     // ADXL345 full-resolution LSB, or a decimal quantum of a sketch's printout.
     let quantum = [0.0039 * 9.80665, 0.01, 0.001, 1.0][usize::from(q & 3)];
     let uniform = q & 4 != 0;
+    let raw_x = q & 8 != 0;
     let mut block = SampleBlock::with_capacity(rest.len() / 8);
     let mut t = 0.0;
     for (i, s) in rest.chunks_exact(8).enumerate() {
@@ -178,7 +188,13 @@ pub fn codec_roundtrip(data: &[u8]) {
         } else {
             t + f64::from(s[6]) * 1e-4
         };
-        block.push(t, [c(0) * quantum, c(1) * quantum, c(2) * quantum]);
+        let bits = f64::from_bits(u64::from_le_bytes(s.try_into().expect("8 bytes")));
+        let x = if raw_x && bits.is_finite() {
+            bits
+        } else {
+            c(0) * quantum
+        };
+        block.push(t, [x, c(1) * quantum, c(2) * quantum]);
     }
     if block.is_empty() {
         return;
@@ -187,11 +203,11 @@ pub fn codec_roundtrip(data: &[u8]) {
     let back = decode_chunk(&bytes).expect("an encoded chunk decodes");
     assert_eq!(back.len(), block.len());
     for (a, b) in back.t_s.iter().zip(&block.t_s) {
-        assert!((a - b).abs() <= 0.5e-6 + 1e-12 * b.abs(), "time {a} vs {b}");
+        assert!((a - b).abs() <= 0.5e-6, "time {a} vs {b}");
     }
     for (axis, (a, b)) in back.axes().into_iter().zip(block.axes()).enumerate() {
         for (u, v) in a.iter().zip(b) {
-            assert!((u - v).abs() <= quantum * 1e-9, "axis {axis}: {u} vs {v}");
+            assert_eq!(u.to_bits(), v.to_bits(), "axis {axis}: {u} vs {v}");
         }
     }
 }

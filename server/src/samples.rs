@@ -47,8 +47,9 @@ fn encode(block: &SampleBlock, quantum_m_s2: f64) -> Result<Vec<StoredChunk>, Sa
     )
 }
 
-/// Encodes `block` (values on the `quantum_m_s2` grid are stored losslessly) and appends it
-/// to the stream in one transaction: all of it is stored, or none.
+/// Encodes `block` (every value bit for bit: as integers on the `quantum_m_s2` grid where it
+/// can, exactly otherwise) and appends it to the stream in one transaction: all of it is
+/// stored, or none.
 pub async fn append(
     db: &Db,
     stream_id: i64,

@@ -6,6 +6,6 @@
 pub mod codec;
 
 pub use codec::{
-    ChunkHeader, CodecError, EncodedChunk, PredictorKind, SampleBlock, TimeEncoding, decode_chunk,
-    decode_window, encode_chunk, encode_chunks, read_header,
+    ChunkHeader, CodecError, ColumnEncoding, EncodedChunk, PredictorKind, SampleBlock,
+    TimeEncoding, decode_chunk, decode_window, encode_chunk, encode_chunks, read_header,
 };

@@ -1,0 +1,397 @@
+//! The three ways a chunk stores an acceleration column, and the encoder's
+//! choice between them: quantised integers when every value is on the grid,
+//! quantised integers plus ulp corrections when values sit within a few ulps
+//! of it, exact `f64` bit patterns otherwise.
+
+use super::predict::{Predictor, PredictorKind, best_predictor, read_quantised};
+use super::varint::{VarintReader, unzigzag, write_varint, zigzag};
+use super::{CodecError, MAX_QUANTISED};
+
+/// How a chunk stores one acceleration column (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ColumnEncoding {
+    /// Integers `q = round(v / quantum)`, predicted; every value is the
+    /// dequantised integer, bit for bit.
+    Quantised(PredictorKind),
+    /// As `Quantised`, then a correction per value in units in the last place
+    /// (the distance between the dequantised integer and the value in the
+    /// ordered `f64` bit patterns), so values a few ulps off the grid (`0.98 ×
+    /// 9.80665` from a sketch printing g, `−0.0`) still decode bit for bit.
+    Corrected(PredictorKind),
+    /// The values' `f64` bit patterns, byte-transposed (see [`write_exact`]).
+    /// Bit-exact for every finite value.
+    Exact,
+}
+
+/// Column kind bytes of codec version 2.
+const KIND_QUANTISED: u8 = 0;
+const KIND_CORRECTED: u8 = 1;
+const KIND_EXACT: u8 = 2;
+
+impl ColumnEncoding {
+    /// The column kind byte and the predictor byte of the header.
+    pub(super) fn header_bytes(self) -> (u8, u8) {
+        match self {
+            Self::Quantised(p) => (KIND_QUANTISED, p.header_byte()),
+            Self::Corrected(p) => (KIND_CORRECTED, p.header_byte()),
+            Self::Exact => (KIND_EXACT, 0),
+        }
+    }
+
+    /// From the column kind byte and the predictor byte; `None` for an unknown
+    /// kind or predictor, or an exact column with a predictor byte other than 0.
+    pub(super) fn from_header_bytes(kind: u8, predictor: u8) -> Option<Self> {
+        match kind {
+            KIND_QUANTISED => PredictorKind::from_header_byte(predictor).map(Self::Quantised),
+            KIND_CORRECTED => PredictorKind::from_header_byte(predictor).map(Self::Corrected),
+            KIND_EXACT => (predictor == 0).then_some(Self::Exact),
+            _ => None,
+        }
+    }
+
+    /// How many varints and how many other bytes the column's payload holds
+    /// for `n` samples.
+    pub(super) fn payload_parts(self, n: usize) -> (usize, usize) {
+        let lpc = |p: PredictorKind| match p {
+            PredictorKind::Lpc { order } => 1 + usize::from(order),
+            PredictorKind::Fixed { .. } => 0,
+        };
+        match self {
+            Self::Quantised(p) => (n + lpc(p), 0),
+            Self::Corrected(p) => (2 * n + lpc(p), 0),
+            Self::Exact => (0, EXACT_BYTES * n),
+        }
+    }
+}
+
+/// Integers back to values. A decimal quantum (0.01 m/s² for a sketch printing
+/// two decimals) is the reciprocal of an integer d; then `k / d` is the
+/// correctly rounded value of the printed decimal — the same `f64` a parser
+/// reading "4.31" gets — whereas `k · 0.01` can be one ulp off
+/// (4.3100000000000005). From version 2, a quantum of exactly g₀ / 10^e (a
+/// sketch printing g with e decimals) decodes as `(k / 10^e) · g₀`, the
+/// parser's own arithmetic (`ingest::parse`: printed value × unit factor),
+/// where `k · quantum` is one ulp off for 44 % of values. Other quanta (one
+/// ADXL345 count) decode as `k · quantum`, bit-identical to how counts were
+/// scaled.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum Dequantiser {
+    /// `k / d`, d a power of ten.
+    Decimal(f64),
+    /// `(k / d) · g₀`, d a power of ten (version 2).
+    DecimalG(f64),
+    /// `k · quantum`.
+    Scaled(f64),
+}
+
+impl Dequantiser {
+    /// The grids of codec version 2.
+    pub(super) fn version_2(quantum_m_s2: f64) -> Self {
+        let g0 = analysis::units::STANDARD_GRAVITY_M_S2;
+        match (0..=9)
+            .map(|e| 10f64.powi(e))
+            .find(|d| (g0 / d).to_bits() == quantum_m_s2.to_bits())
+        {
+            Some(d) => Self::DecimalG(d),
+            None => Self::version_1(quantum_m_s2),
+        }
+    }
+
+    /// The grids of codec version 1: decimal or scaled.
+    pub(super) fn version_1(quantum_m_s2: f64) -> Self {
+        let divisor = 1.0 / quantum_m_s2;
+        let decimal = divisor >= 1.0 && (divisor - divisor.round()).abs() < 1e-9 * divisor && {
+            let d = divisor.round();
+            // Only powers of ten: exactly what a printed decimal resolution is.
+            (0..=9).any(|e| d == 10f64.powi(e))
+        };
+        if decimal {
+            Self::Decimal(divisor.round())
+        } else {
+            Self::Scaled(quantum_m_s2)
+        }
+    }
+
+    #[inline]
+    pub(super) fn value(self, k: i64) -> f64 {
+        match self {
+            Self::Decimal(d) => k as f64 / d,
+            Self::DecimalG(d) => k as f64 / d * analysis::units::STANDARD_GRAVITY_M_S2,
+            Self::Scaled(quantum) => k as f64 * quantum,
+        }
+    }
+
+    /// [`Dequantiser::value`] of every integer, with the choice made once.
+    fn values(self, q: Vec<i64>) -> Vec<f64> {
+        match self {
+            Self::Decimal(d) => q.into_iter().map(|k| k as f64 / d).collect(),
+            Self::DecimalG(d) => {
+                let g0 = analysis::units::STANDARD_GRAVITY_M_S2;
+                q.into_iter().map(|k| k as f64 / d * g0).collect()
+            }
+            Self::Scaled(quantum) => q.into_iter().map(|k| k as f64 * quantum).collect(),
+        }
+    }
+}
+
+/// `f64` bit patterns as integers in the order of the values: −0.0 is −1,
+/// +0.0 is 0, and adjacent finite values differ by 1 (one ulp).
+fn ordered(v: f64) -> i64 {
+    let i = v.to_bits() as i64;
+    if i < 0 { i ^ i64::MAX } else { i }
+}
+
+/// The inverse of [`ordered`].
+fn from_ordered(o: i64) -> f64 {
+    let i = if o < 0 { o ^ i64::MAX } else { o };
+    f64::from_bits(i as u64)
+}
+
+/// Reusable buffers of the column encoder.
+#[derive(Default)]
+pub(super) struct ColumnScratch {
+    quantised: Vec<i64>,
+    corrections: Vec<i64>,
+    residuals: Vec<i64>,
+}
+
+/// What quantising a column found.
+enum GridFit {
+    /// Every value is its dequantised integer (in `scratch.quantised`).
+    On,
+    /// Integers in range, corrections in `scratch.corrections`.
+    Near,
+    /// An integer beyond ±2^50 or a correction beyond i64: only exact will do.
+    Off,
+}
+
+fn quantise(
+    column: &[f64],
+    quantum_m_s2: f64,
+    dequantiser: Dequantiser,
+    scratch: &mut ColumnScratch,
+) -> GridFit {
+    let ColumnScratch {
+        quantised,
+        corrections,
+        ..
+    } = scratch;
+    quantised.clear();
+    corrections.clear();
+    for (i, &v) in column.iter().enumerate() {
+        let q = (v / quantum_m_s2).round();
+        if q.abs() > MAX_QUANTISED as f64 {
+            return GridFit::Off;
+        }
+        let k = q as i64;
+        quantised.push(k);
+        let back = dequantiser.value(k);
+        if back.to_bits() != v.to_bits() {
+            let Ok(c) = i64::try_from(i128::from(ordered(v)) - i128::from(ordered(back))) else {
+                return GridFit::Off;
+            };
+            if corrections.is_empty() {
+                corrections.resize(i, 0);
+            }
+            corrections.push(c);
+        } else if !corrections.is_empty() {
+            corrections.push(0);
+        }
+    }
+    if corrections.is_empty() {
+        GridFit::On
+    } else {
+        GridFit::Near
+    }
+}
+
+/// Encodes one column into `payload` and says how: the smallest of the
+/// encodings that hold it bit for bit. Exact always does; quantised when every
+/// value is on the grid, corrected when the integers fit. The integer column is
+/// kept without comparing when it takes at most [`CLEARLY_SMALL_BYTES`] a value
+/// before compression, as counts and printed decimals of a sensor do: exact,
+/// whose low mantissa bytes are noise, cannot win there. Above that, both are
+/// compressed and the smaller kept (noise on integers towards 2^50, or
+/// corrections nearly as large as the values). A corrected column whose corrections alone (with at
+/// least a byte per residual) reach exact's 8 bytes a value is not even built.
+/// Never fails: every finite value has an exact encoding.
+pub(super) fn write_column(
+    column: &[f64],
+    quantum_m_s2: f64,
+    dequantiser: Dequantiser,
+    scratch: &mut ColumnScratch,
+    payload: &mut Vec<u8>,
+) -> ColumnEncoding {
+    let n = column.len();
+    let corrected = match quantise(column, quantum_m_s2, dequantiser, scratch) {
+        GridFit::On => false,
+        GridFit::Near => {
+            let correction_bytes: usize = scratch
+                .corrections
+                .iter()
+                .map(|&c| varint_len(zigzag(c)))
+                .sum();
+            if correction_bytes + n >= EXACT_BYTES * n {
+                write_exact(column, payload);
+                return ColumnEncoding::Exact;
+            }
+            true
+        }
+        GridFit::Off => {
+            write_exact(column, payload);
+            return ColumnEncoding::Exact;
+        }
+    };
+    let start = payload.len();
+    let predictor = write_predicted(&scratch.quantised, &mut scratch.residuals, payload);
+    let encoding = if corrected {
+        for &c in &scratch.corrections {
+            write_varint(zigzag(c), payload);
+        }
+        ColumnEncoding::Corrected(predictor)
+    } else {
+        ColumnEncoding::Quantised(predictor)
+    };
+    if payload.len() - start <= CLEARLY_SMALL_BYTES * n {
+        return encoding;
+    }
+    let integers = payload.split_off(start);
+    let mut exact = Vec::with_capacity(EXACT_BYTES * n);
+    write_exact(column, &mut exact);
+    // Each column compressed alone: an estimate of its share of the chunk's
+    // frame. A compression error (not expected in memory) counts as the
+    // largest size; `encode_chunk` reports its own.
+    let compressed_len = |bytes: &[u8]| super::compress(bytes).map_or(usize::MAX, |c| c.len());
+    if compressed_len(&exact) < compressed_len(&integers) {
+        payload.extend_from_slice(&exact);
+        ColumnEncoding::Exact
+    } else {
+        payload.extend_from_slice(&integers);
+        encoding
+    }
+}
+
+/// Bytes of the LEB128 varint of `u`.
+fn varint_len(u: u64) -> usize {
+    (64 - u.leading_zeros() as usize).max(1).div_ceil(7)
+}
+
+/// Chooses a predictor for `q`, writes its parameters and the residuals.
+fn write_predicted(q: &[i64], residuals: &mut Vec<i64>, payload: &mut Vec<u8>) -> PredictorKind {
+    let predictor = best_predictor(q, residuals);
+    if let Predictor::Lpc {
+        coefficients,
+        shift,
+    } = &predictor
+    {
+        write_varint(u64::from(*shift), payload);
+        for &c in coefficients {
+            write_varint(zigzag(c), payload);
+        }
+    }
+    predictor.residuals(q, residuals);
+    for &r in residuals.iter() {
+        write_varint(zigzag(r), payload);
+    }
+    predictor.kind()
+}
+
+/// Bytes per value of an exact column.
+const EXACT_BYTES: usize = 8;
+
+/// Bytes per value (before compression) up to which a quantised or corrected
+/// column is kept without comparing it with exact.
+const CLEARLY_SMALL_BYTES: usize = 2;
+
+/// The values' bit patterns byte-transposed: eight planes of `n` bytes, plane
+/// k holding byte k of every value counted from the most significant (sign
+/// and exponent first), as Parquet's BYTE_STREAM_SPLIT but big-endian. The
+/// sign-and-exponent and high mantissa planes of a signal change slowly, so
+/// zstd compresses them well; the low planes are noise. Measured on 1 M
+/// samples (`server/tests/codec.rs`): 6.8 bytes per value on a `%.9g` tone
+/// with noise and 7.5 on pandas' full precision noise, against 7.5 and 8.1 for
+/// XOR with the previous value as varints (Gorilla's idea without its bit
+/// packing) and 7.2 and 7.6 for little-endian planes, at the same speed.
+pub(super) fn write_exact(values: &[f64], payload: &mut Vec<u8>) {
+    let n = values.len();
+    let start = payload.len();
+    payload.resize(start + EXACT_BYTES * n, 0);
+    for (k, plane) in payload[start..].chunks_exact_mut(n.max(1)).enumerate() {
+        for (byte, v) in plane.iter_mut().zip(values) {
+            *byte = (v.to_bits() >> (56 - 8 * k)) as u8;
+        }
+    }
+}
+
+/// Reads `n` exact values, each checked finite.
+pub(super) fn read_exact(reader: &mut VarintReader<'_>, n: usize) -> Result<Vec<f64>, CodecError> {
+    let planes = reader.take(EXACT_BYTES * n)?;
+    let mut bits = vec![0u64; n];
+    for (k, plane) in planes.chunks_exact(n.max(1)).enumerate() {
+        for (b, &byte) in bits.iter_mut().zip(plane) {
+            *b |= u64::from(byte) << (56 - 8 * k);
+        }
+    }
+    bits.into_iter()
+        .map(|b| {
+            let v = f64::from_bits(b);
+            v.is_finite()
+                .then_some(v)
+                .ok_or_else(|| CodecError::corrupt("exact value is not finite"))
+        })
+        .collect()
+}
+
+/// Reads one column of `n` values stored as `encoding`.
+pub(super) fn read_column(
+    reader: &mut VarintReader<'_>,
+    n: usize,
+    encoding: ColumnEncoding,
+    dequantiser: Dequantiser,
+) -> Result<Vec<f64>, CodecError> {
+    match encoding {
+        ColumnEncoding::Quantised(kind) => Ok(dequantiser.values(read_quantised(reader, n, kind)?)),
+        ColumnEncoding::Corrected(kind) => {
+            let q = read_quantised(reader, n, kind)?;
+            q.into_iter()
+                .map(|k| {
+                    let c = unzigzag(reader.next()?);
+                    let v = ordered(dequantiser.value(k))
+                        .checked_add(c)
+                        .map(from_ordered)
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| CodecError::corrupt("corrected value out of range"))?;
+                    Ok(v)
+                })
+                .collect()
+        }
+        ColumnEncoding::Exact => read_exact(reader, n),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn varint_len_counts_seven_bits_a_byte() {
+        for u in [0u64, 1, 127, 128, 16_383, 16_384, u64::MAX] {
+            let mut out = Vec::new();
+            write_varint(u, &mut out);
+            assert_eq!(varint_len(u), out.len(), "{u}");
+        }
+    }
+
+    #[test]
+    fn ordered_bits_count_ulps_across_zero() {
+        assert_eq!(ordered(0.0), 0);
+        assert_eq!(ordered(-0.0), -1);
+        assert_eq!(ordered(f64::from_bits(1)), 1);
+        assert_eq!(ordered(-f64::from_bits(1)), -2);
+        assert_eq!(ordered(1.0) + 1, ordered(1.0f64.next_up()));
+        assert_eq!(ordered(-1.0) - 1, ordered((-1.0f64).next_down()));
+        for v in [0.0, -0.0, 1.5, -2.25e-300, f64::MAX, f64::MIN, 5e-324] {
+            assert_eq!(from_ordered(ordered(v)).to_bits(), v.to_bits());
+        }
+    }
+}
