@@ -1,13 +1,14 @@
 //! What an hour of ADXL345 data costs in the chunk store, and that it comes back
-//! exactly. Run with `--nocapture` to see the figures.
+//! exactly; what values off any grid (exponent notation) cost, and that they
+//! come back bit for bit. Run with `--nocapture` to see the figures.
 
 use std::f64::consts::PI;
 use std::time::Instant;
 
 use analysis::units::STANDARD_GRAVITY_M_S2;
 use server::scenario::{ADXL345_LSB_M_S2, Placement, Scenario, simulate};
-use server::store::SampleBlock;
-use server::store::codec::{DEFAULT_SAMPLES_PER_CHUNK, decode_chunk, encode_chunks};
+use server::store::codec::{DEFAULT_SAMPLES_PER_CHUNK, chunk_ranges, decode_chunk, encode_chunks};
+use server::store::{ColumnEncoding, SampleBlock, read_header};
 
 const MB: f64 = 1e6;
 
@@ -90,6 +91,155 @@ fn every_scenario_stays_within_a_bound_per_hour() {
             let decoded = decode_chunk(&chunks[1].bytes).unwrap();
             assert_eq!(decoded.x_m_s2, block.x_m_s2[4096..8192]);
         }
+    }
+}
+
+/// A sketch printing m/s² with two decimals: ten minutes of the drill-like
+/// tones as the parser reads them back ("9.81" → 9.81), quantum 0.01 m/s².
+/// Values in (−0.005, 0) print as "-0.00" (Arduino's `Serial.print` keeps the
+/// sign) and parse to −0.0, which version 1 stored as +0.0. With those made
+/// +0.0, every column of every chunk stays quantised and the chunks cost
+/// exactly what version 1 made of the block (measured with the version-1
+/// encoder of commit 1c69f51) plus the header's 3 column kind bytes. As
+/// printed, a column holding a −0.0 is corrected and comes back bit for bit,
+/// for a few bytes more.
+#[test]
+fn two_decimal_values_stay_quantised_and_cost_what_they_did() {
+    // Version 1 on this block: 2.339 bytes/sample in 147 chunks.
+    const VERSION_1_BYTES: usize = 1_403_648;
+    let counts = drill_like_counts(600_000, 1000.0, 2024);
+    let n = counts.len();
+    let mut printed = SampleBlock::with_capacity(n);
+    let two_decimals = |v: f64| -> f64 { format!("{v:.2}").parse().unwrap() };
+    for (i, &t) in counts.t_s.iter().enumerate() {
+        let a = [counts.x_m_s2[i], counts.y_m_s2[i], counts.z_m_s2[i]];
+        printed.push(t, a.map(two_decimals));
+    }
+    let is_negative_zero = |v: &f64| *v == 0.0 && v.is_sign_negative();
+    let mut unsigned = printed.clone();
+    for column in [
+        &mut unsigned.x_m_s2,
+        &mut unsigned.y_m_s2,
+        &mut unsigned.z_m_s2,
+    ] {
+        column
+            .iter_mut()
+            .filter(|v| is_negative_zero(v))
+            .for_each(|v| *v = 0.0);
+    }
+
+    let encode = |block: &SampleBlock| {
+        let chunks = encode_chunks(block, 0.01, DEFAULT_SAMPLES_PER_CHUNK).unwrap();
+        let bytes: usize = chunks.iter().map(|c| c.bytes.len()).sum();
+        (chunks, bytes)
+    };
+    let (chunks, bytes) = encode(&unsigned);
+    for chunk in &chunks {
+        let columns = read_header(&chunk.bytes).unwrap().columns;
+        assert!(
+            columns
+                .iter()
+                .all(|c| matches!(c, ColumnEncoding::Quantised(_))),
+            "{columns:?}"
+        );
+    }
+    assert_eq!(bytes, VERSION_1_BYTES + 3 * chunks.len());
+
+    let (printed_chunks, printed_bytes) = encode(&printed);
+    let mut corrected = 0;
+    for (chunk, range) in printed_chunks
+        .iter()
+        .zip(chunk_ranges(n, DEFAULT_SAMPLES_PER_CHUNK))
+    {
+        let columns = read_header(&chunk.bytes).unwrap().columns;
+        let decoded = decode_chunk(&chunk.bytes).unwrap();
+        for ((column, encoding), decoded) in
+            printed.axes().into_iter().zip(columns).zip(decoded.axes())
+        {
+            let column = &column[range.clone()];
+            let signed = column.iter().any(is_negative_zero);
+            assert_eq!(
+                matches!(encoding, ColumnEncoding::Corrected(_)),
+                signed,
+                "{encoding:?}"
+            );
+            corrected += usize::from(signed);
+            assert!(
+                column
+                    .iter()
+                    .zip(decoded)
+                    .all(|(u, v)| u.to_bits() == v.to_bits())
+            );
+        }
+    }
+    println!(
+        "two decimals, 10 min at 1 kHz: {:.3} bytes/sample with −0.00 made 0.00 \
+         (version 1: {:.3}); {:.3} as printed ({corrected} of {} columns corrected)",
+        bytes as f64 / n as f64,
+        VERSION_1_BYTES as f64 / n as f64,
+        printed_bytes as f64 / n as f64,
+        3 * printed_chunks.len(),
+    );
+    assert!(corrected > 0, "the test is meant to meet −0.00");
+    // n corrections of 0 but for a few −0.0 a column, which zstd squeezes to
+    // about 60 bytes: 1.2 % more here, where x and y cross zero in most chunks.
+    assert!(
+        printed_bytes < bytes + bytes / 50,
+        "{printed_bytes} vs {bytes}"
+    );
+}
+
+/// Values printed in exponent notation have no common decimal grid: numpy's
+/// `%.9g` of a 1 kHz-sampled tone with noise (`0.99999998`, `-8.71113e-05`),
+/// and pandas' full precision (shortest round trip, up to 17 digits) of white
+/// noise. 1 M samples each, with a sketch's quantum of 0.01 m/s²: every value
+/// comes back bit for bit, in exact (byte-transposed) columns.
+#[test]
+fn values_without_a_decimal_grid_come_back_bit_for_bit() {
+    let n = 1_000_000;
+    let mut rng = Xorshift64(11);
+    let mut printed_9g = SampleBlock::with_capacity(n);
+    let mut pandas = SampleBlock::with_capacity(n);
+    for i in 0..n {
+        let t = i as f64 / 1000.0;
+        let tone = |k: f64| (3.0 - k) * (2.0 * PI * (80.0 + 30.0 * k) * t).sin();
+        let a = [tone(0.0), tone(1.0), tone(2.0) + STANDARD_GRAVITY_M_S2];
+        let g9 = |v: f64| -> f64 { format!("{v:.8e}").parse().unwrap() };
+        let noisy = a.map(|v| g9(v + 0.05 * rng.normal()));
+        printed_9g.push(t, noisy);
+        let full = |v: f64| -> f64 { format!("{v}").parse().unwrap() };
+        pandas.push(t, [(); 3].map(|_| full(1e-4 * rng.normal())));
+    }
+    for (name, block, bound) in [
+        ("%.9g tone + noise", &printed_9g, 7.0),
+        ("pandas full precision noise", &pandas, 7.8),
+    ] {
+        let started = Instant::now();
+        let chunks = encode_chunks(block, 0.01, DEFAULT_SAMPLES_PER_CHUNK).unwrap();
+        let encode_s = started.elapsed().as_secs_f64();
+        let started = Instant::now();
+        let decoded: Vec<SampleBlock> = chunks
+            .iter()
+            .map(|c| decode_chunk(&c.bytes).unwrap())
+            .collect();
+        let decode_s = started.elapsed().as_secs_f64();
+        let bytes: usize = chunks.iter().map(|c| c.bytes.len()).sum();
+        let per_value = bytes as f64 / (3 * n) as f64;
+        println!(
+            "{name}: {per_value:.2} bytes per value (f64: 8); encode {:.1} M samples/s, decode {:.1} M samples/s",
+            n as f64 / 1e6 / encode_s,
+            n as f64 / 1e6 / decode_s,
+        );
+        let mut offset = 0;
+        for part in &decoded {
+            for (a, b) in part.axes().into_iter().zip(block.axes()) {
+                let b = &b[offset..offset + part.len()];
+                assert!(a.iter().zip(b).all(|(u, v)| u.to_bits() == v.to_bits()));
+            }
+            offset += part.len();
+        }
+        assert_eq!(offset, n);
+        assert!(per_value < bound, "{name}: {per_value} bytes per value");
     }
 }
 
