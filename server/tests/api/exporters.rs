@@ -7,7 +7,8 @@
 //! exact, a_w of the ISO 8041-1 Table 1 hand-arm reference signal (ω = 500 rad/s,
 //! Wh factor 0.202, committed in `analysis/tests/fixtures/weighting_tables.json`)
 //! within 2 %, MTVV (1 %) and VDV (2 %) of the steady sines, and the CLI
-//! and the stored analysis agreeing.
+//! and the stored analysis agreeing; the stored values, downloaded, are bit for bit
+//! what the parser read.
 
 use reqwest::{Method, StatusCode};
 use serde_json::Value;
@@ -206,6 +207,41 @@ async fn exporter_captures_lose_no_row(app: TestApp) {
             .await;
         assert_eq!(s, StatusCode::OK, "{}: {stored}", export.file);
         check_exposure(export, &stored, "upload + GET /exposure");
+        // Lossless: the stored values are, bit for bit, what the parser read from the text
+        // (pandas' shortest repr and numpy's %.9g have no common decimal grid).
+        let parsed = server::ingest::parse::parse_bytes(
+            &std::fs::read(&path).expect("read fixture"),
+            server::ingest::parse::ParseOptions::default(),
+        );
+        let (s, downloaded) = app
+            .call(
+                Some(&admin),
+                Method::GET,
+                &format!("/api/v1/streams/{stream}/samples?raw=true"),
+                None,
+            )
+            .await;
+        assert_eq!(s, StatusCode::OK, "{}", export.file);
+        for (axis, column) in [
+            ("x_m_s2", &parsed.samples.x_m_s2),
+            ("y_m_s2", &parsed.samples.y_m_s2),
+            ("z_m_s2", &parsed.samples.z_m_s2),
+        ] {
+            let stored: Vec<u64> = downloaded[axis]
+                .as_array()
+                .expect("column")
+                .iter()
+                .map(|v| v.as_f64().expect("number").to_bits())
+                .collect();
+            let read: Vec<u64> = column.iter().map(|v| v.to_bits()).collect();
+            let differing = stored.iter().zip(&read).filter(|(a, b)| a != b).count();
+            assert_eq!(stored.len(), read.len(), "{}: {axis} length", export.file);
+            assert_eq!(
+                differing, 0,
+                "{}: {axis}: {differing} values not stored bit for bit",
+                export.file
+            );
+        }
         // One file, one verdict.
         for field in ["sample_rate_hz", "duration_s", "a_hv_m_s2"] {
             within(

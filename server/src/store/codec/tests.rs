@@ -717,3 +717,43 @@ proptest! {
         let _ = decode_chunk(&bytes);
     }
 }
+
+#[test]
+fn pandas_printed_values_on_the_parsers_finest_grid_round_trip() {
+    // What an upload of pandas' to_csv() hands the codec: 17-digit values and the
+    // parser's finest quantum (1e-12 m/s², no value on it).
+    let n = 4096;
+    let block = SampleBlock {
+        t_s: (0..n).map(|i| i as f64 / 1000.0).collect(),
+        x_m_s2: (0..n)
+            .map(|i| 2.0 * std::f64::consts::SQRT_2 * (500.0 * i as f64 / 1000.0).sin())
+            .collect(),
+        y_m_s2: (0..n)
+            .map(|i| 1e-5 * ((i * 7919) % 113) as f64 - 5e-4)
+            .collect(),
+        z_m_s2: (0..n)
+            .map(|i| 9.80665 + std::f64::consts::SQRT_2 * (500.0 * i as f64 / 1000.0 + 1.0).sin())
+            .collect(),
+    };
+    let chunks = encode_chunks(&block, 1e-12, 4096).unwrap();
+    let back = decode_window(
+        chunks.iter().map(|c| c.bytes.as_slice()),
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+    )
+    .unwrap();
+    for (name, a, b) in [
+        ("x", &block.x_m_s2, &back.x_m_s2),
+        ("y", &block.y_m_s2, &back.y_m_s2),
+        ("z", &block.z_m_s2, &back.z_m_s2),
+    ] {
+        let bad: Vec<(f64, f64)> = a
+            .iter()
+            .zip(b)
+            .filter(|(p, q)| p.to_bits() != q.to_bits())
+            .map(|(p, q)| (*p, *q))
+            .take(3)
+            .collect();
+        assert!(bad.is_empty(), "{name}: {bad:?}");
+    }
+}
