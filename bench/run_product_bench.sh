@@ -5,7 +5,7 @@
 # order of the measurements round by round so all see the same machine load.
 #
 #   bench/run_product_bench.sh [--hours H] [--fs HZ] [--rounds R] [--runs K]
-#                              [--skip-csv | --with-csv]
+#                              [--skip-csv | --with-csv] [--parse-bench]
 #
 # 1. Installs bench/requirements.txt (pinned numpy, scipy, pandas, polars) into a
 #    venv ($BENCH_VENV, default bench/.venv) with pip.
@@ -14,8 +14,9 @@
 #    repr floats, some in exponent notation), columns t_s,x_m_s2,y_m_s2,z_m_s2,
 #    t_s = n / fs. Both cached in $BENCH_OUT per duration and rate.
 # 3. Builds the release server (cargo build --release -p vibrolab-server; copied to
-#    $BENCH_OUT so a concurrent build in the shared target dir cannot swap it) and
-#    the parse-only bench (server/benches/parse_file.rs).
+#    $BENCH_OUT so a concurrent build in the shared target dir cannot swap it) and,
+#    with --parse-bench, the parse-only bench (server/benches/parse_file.rs; the bench
+#    profile with dev-dependencies is a second full optimised build, ~40 min on 2 cores).
 # 4. R rounds; each runs, every one in a fresh process with one warm-up and K timed
 #    runs (median kept): (a) pandas read_csv, (b) polars read_csv on all cores and
 #    with POLARS_MAX_THREADS=1, (c) pandas read_csv + the peer's tuned pipeline,
@@ -46,6 +47,7 @@ fs=1000
 rounds=3
 runs=""
 skip_csv=auto
+parse_bench=no
 while [ $# -gt 0 ]; do
     case "$1" in
         --hours) hours="$2"; shift 2 ;;
@@ -54,6 +56,7 @@ while [ $# -gt 0 ]; do
         --runs) runs="$2"; shift 2 ;;
         --skip-csv) skip_csv=yes; shift ;;
         --with-csv) skip_csv=no; shift ;;
+        --parse-bench) parse_bench=yes; shift ;;
         -h|--help) sed -n '2,41p' "$0"; exit 0 ;;
         *) echo "unknown argument $1" >&2; exit 2 ;;
     esac
@@ -111,7 +114,7 @@ print(exe or "")' "$out/.build.json")"
 exe="$out/vibrolab-release"
 cp "$built" "$exe.tmp" && mv "$exe.tmp" "$exe"
 parse_exe=""
-if [ "$skip_csv" = no ]; then
+if [ "$skip_csv" = no ] && [ "$parse_bench" = yes ]; then
     parse_exe="$(cd "$repo" && cargo bench -p vibrolab-server --bench parse_file --no-run 2>&1 \
         | sed -n 's/.*Executable .*(\(.*\)).*/\1/p' | tail -1)"
     [ -x "$parse_exe" ] || { echo "could not build the parse_file bench" >&2; exit 1; }
