@@ -891,9 +891,9 @@ impl Parser {
                 FirstLinePolicy::Keep => self.accept(number, sample, arrival_s, text),
                 FirstLinePolicy::Auto => {
                     self.held = Some(Held {
-                        number: number,
+                        number,
                         sample,
-                        arrival_s: arrival_s,
+                        arrival_s,
                         text: text.to_string(),
                     });
                 }
