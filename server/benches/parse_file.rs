@@ -33,6 +33,19 @@ fn median(values: &[f64]) -> f64 {
     }
 }
 
+/// Parses 1000 rows printed as pandas `to_csv()` prints them and checks nothing is lost.
+fn smoke_test() {
+    let mut text = String::from(",t_s,x_m_s2,y_m_s2,z_m_s2\n");
+    for i in 0..1000 {
+        let t = i as f64 / 1000.0;
+        text += &format!("{i},{t:?},{:e},-8.71113e-05,9.80665\n", (t * 500.0).sin());
+    }
+    let capture = parse_bytes(text.as_bytes(), ParseOptions::default());
+    assert_eq!(capture.accepted, 1000, "{:?}", capture.rejected_by_reason);
+    assert_eq!(capture.rejected_count, 1, "only the header is rejected");
+    println!("parse_file: no --file given; the 1000-row pandas-style smoke capture parsed whole");
+}
+
 fn main() {
     let mut file = None;
     let mut runs = 3usize;
@@ -63,8 +76,10 @@ fn main() {
         }
     }
     let Some(file) = file else {
-        eprintln!("--file FILE is required");
-        std::process::exit(2);
+        // `cargo test --all-targets` runs every bench once without arguments: check the
+        // measured path on a small pandas-style capture instead of timing a file.
+        smoke_test();
+        return;
     };
     let t0 = Instant::now();
     let bytes = std::fs::read(&file).unwrap_or_else(|e| {
