@@ -13,7 +13,7 @@
 use reqwest::{Method, StatusCode};
 use serde_json::Value;
 
-use crate::helpers::TestApp;
+use crate::helpers::{TestApp, analyze_json, assert_within};
 use crate::on_both_backends;
 
 /// ISO 8041-1:2017 Table 1, hand-arm: the Wh factor at ω = 500 rad/s.
@@ -57,14 +57,6 @@ fn path_of(file: &str) -> std::path::PathBuf {
         .join(file)
 }
 
-fn within(what: &str, got: f64, want: f64, rel: f64) {
-    assert!(
-        (got / want - 1.0).abs() <= rel,
-        "{what}: got {got}, want {want} (±{:.3} %)",
-        100.0 * rel
-    );
-}
-
 /// The counts every reader of the capture must report: every row a sample.
 fn check_counts(export: &Export, capture: &Value, via: &str) {
     let name = format!("{} via {via}", export.file);
@@ -79,13 +71,13 @@ fn check_counts(export: &Export, capture: &Value, via: &str) {
 
 fn check_exposure(export: &Export, doc: &Value, via: &str) {
     let name = format!("{} via {via}", export.file);
-    within(
+    assert_within(
         &format!("{name}: rate"),
         doc["sample_rate_hz"].as_f64().unwrap(),
         export.rate_hz,
         1e-9,
     );
-    within(
+    assert_within(
         &format!("{name}: duration"),
         doc["duration_s"].as_f64().unwrap(),
         export.rows as f64 / export.rate_hz,
@@ -96,7 +88,7 @@ fn check_exposure(export: &Export, doc: &Value, via: &str) {
     for (axis, rms) in [("x", 2.0), ("z", 1.0)] {
         let a = &doc["axes"][axis];
         let a_w = a["weighted_rms_m_s2"].as_f64().unwrap();
-        within(
+        assert_within(
             &format!("{name}: a_w {axis}"),
             a_w,
             rms * WH_AT_500_RAD_S,
@@ -104,7 +96,7 @@ fn check_exposure(export: &Export, doc: &Value, via: &str) {
         );
         // A steady sine: MTVV of the linear 1 s window a_w·√(1 + |sin ωτ|/(ωτ)).
         let mtvv_factor = (1.0 + (500.0f64).sin().abs() / 500.0).sqrt();
-        within(
+        assert_within(
             &format!("{name}: MTVV {axis}"),
             a["mtvv_m_s2"].as_f64().unwrap(),
             a_w * mtvv_factor,
@@ -112,7 +104,7 @@ fn check_exposure(export: &Export, doc: &Value, via: &str) {
         );
         // And VDV = a_w·(1.5·T)^¼ within 2 % (the switch-on transient included).
         let duration = doc["duration_s"].as_f64().unwrap();
-        within(
+        assert_within(
             &format!("{name}: VDV {axis}"),
             a["vdv_m_s1_75"].as_f64().unwrap(),
             a_w * (1.5 * duration).powf(0.25),
@@ -125,7 +117,7 @@ fn check_exposure(export: &Export, doc: &Value, via: &str) {
     if export.file.starts_with("numpy") {
         let a = &doc["axes"]["y"];
         let a_w = a["weighted_rms_m_s2"].as_f64().unwrap();
-        within(
+        assert_within(
             &format!("{name}: MTVV y"),
             a["mtvv_m_s2"].as_f64().unwrap(),
             a_w,
@@ -143,47 +135,22 @@ fn check_exposure(export: &Export, doc: &Value, via: &str) {
     );
 }
 
-fn analyze(path: &std::path::Path) -> Value {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vibrolab"))
-        .arg("analyze")
-        .arg(path)
-        .arg("--json")
-        .output()
-        .expect("run vibrolab analyze");
-    assert!(
-        out.status.success(),
-        "analyze {}: {}",
-        path.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("analyze --json")
-}
-
 async fn exporter_captures_lose_no_row(app: TestApp) {
     let admin = app.admin_token().await;
     for (i, export) in EXPORTS.iter().enumerate() {
         let path = path_of(export.file);
-        let cli = analyze(&path);
+        let cli = analyze_json(&path);
         check_counts(export, &cli["capture"], "vibrolab analyze");
         check_exposure(export, &cli, "vibrolab analyze");
 
-        let session = app.new_session(&admin, &format!("exporter {i}")).await;
-        let stream = app
-            .create(
+        let (stream, summary) = app
+            .upload_capture(
                 &admin,
-                &format!("/api/v1/sessions/{session}/streams"),
-                serde_json::json!({"placement": "elbow", "sample_rate_hz": export.rate_hz}),
+                &format!("exporter {i}"),
+                export.rate_hz,
+                std::fs::read(&path).expect("read fixture"),
             )
             .await;
-        let r = reqwest::Client::new()
-            .post(app.url(&format!("/api/v1/streams/{stream}/samples")))
-            .bearer_auth(&admin)
-            .body(std::fs::read(&path).expect("read fixture"))
-            .send()
-            .await
-            .expect("upload");
-        assert_eq!(r.status(), StatusCode::OK, "{}", export.file);
-        let summary: Value = r.json().await.expect("summary");
         check_counts(export, &summary, "upload");
         assert_eq!(
             summary["decimal_separator"], export.decimal_separator,
@@ -197,15 +164,7 @@ async fn exporter_captures_lose_no_row(app: TestApp) {
         );
         assert_eq!(summary["stored"], true);
 
-        let (s, stored) = app
-            .call(
-                Some(&admin),
-                Method::GET,
-                &format!("/api/v1/streams/{stream}/exposure?kind=hand-arm"),
-                None,
-            )
-            .await;
-        assert_eq!(s, StatusCode::OK, "{}: {stored}", export.file);
+        let stored = app.hand_arm_exposure(&admin, stream).await;
         check_exposure(export, &stored, "upload + GET /exposure");
         // Lossless: the stored values are, bit for bit, what the parser read from the text
         // (pandas' shortest repr and numpy's %.9g have no common decimal grid).
@@ -244,7 +203,7 @@ async fn exporter_captures_lose_no_row(app: TestApp) {
         }
         // One file, one verdict.
         for field in ["sample_rate_hz", "duration_s", "a_hv_m_s2"] {
-            within(
+            assert_within(
                 &format!("{}: {field} CLI vs stored", export.file),
                 stored[field].as_f64().unwrap(),
                 cli[field].as_f64().unwrap(),
@@ -253,7 +212,7 @@ async fn exporter_captures_lose_no_row(app: TestApp) {
         }
         for axis in ["x", "y", "z"] {
             for q in ["weighted_rms_m_s2", "vdv_m_s1_75", "mtvv_m_s2"] {
-                within(
+                assert_within(
                     &format!("{}: {axis}.{q} CLI vs stored", export.file),
                     stored["axes"][axis][q].as_f64().unwrap(),
                     cli["axes"][axis][q].as_f64().unwrap(),

@@ -345,3 +345,75 @@ macro_rules! on_both_backends {
         }
     };
 }
+
+/// `vibrolab analyze FILE --json`, run as a user runs it: the exposure document.
+pub fn analyze_json(path: &std::path::Path) -> Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vibrolab"))
+        .arg("analyze")
+        .arg(path)
+        .arg("--json")
+        .output()
+        .expect("run vibrolab analyze");
+    assert!(
+        out.status.success(),
+        "analyze {}: {}",
+        path.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("analyze --json")
+}
+
+/// Asserts `got` within `rel` (relative) of `want`, naming `what`.
+pub fn assert_within(what: &str, got: f64, want: f64, rel: f64) {
+    assert!(
+        (got / want - 1.0).abs() <= rel,
+        "{what}: got {got}, want {want} (±{:.3} %)",
+        100.0 * rel
+    );
+}
+
+impl TestApp {
+    /// A new study and session holding one `elbow` stream declared at
+    /// `sample_rate_hz`, with `capture` uploaded to it: (stream id, upload summary).
+    pub async fn upload_capture(
+        &self,
+        token: &str,
+        study: &str,
+        sample_rate_hz: f64,
+        capture: Vec<u8>,
+    ) -> (i64, Value) {
+        let session = self.new_session(token, study).await;
+        let stream = self
+            .create(
+                token,
+                &format!("/api/v1/sessions/{session}/streams"),
+                json!({"placement": "elbow", "sample_rate_hz": sample_rate_hz}),
+            )
+            .await;
+        let r = Client::new()
+            .post(self.url(&format!("/api/v1/streams/{stream}/samples")))
+            .bearer_auth(token)
+            .body(capture)
+            .send()
+            .await
+            .expect("upload");
+        let status = r.status();
+        let summary: Value = r.json().await.expect("upload summary");
+        assert_eq!(status, StatusCode::OK, "upload for {study}: {summary}");
+        (stream, summary)
+    }
+
+    /// `GET /streams/{stream}/exposure?kind=hand-arm`, which must answer 200.
+    pub async fn hand_arm_exposure(&self, token: &str, stream: i64) -> Value {
+        let (s, doc) = self
+            .call(
+                Some(token),
+                Method::GET,
+                &format!("/api/v1/streams/{stream}/exposure?kind=hand-arm"),
+                None,
+            )
+            .await;
+        assert_eq!(s, StatusCode::OK, "exposure of stream {stream}: {doc}");
+        doc
+    }
+}

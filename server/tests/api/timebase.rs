@@ -11,10 +11,9 @@ use std::fmt::Write as _;
 
 use analysis::units::Hertz;
 use analysis::weighting::Weighting;
-use reqwest::{Method, StatusCode};
 use serde_json::Value;
 
-use crate::helpers::TestApp;
+use crate::helpers::{TestApp, analyze_json, assert_within};
 use crate::on_both_backends;
 
 /// Per axis: frequency (Hz) and r.m.s. (m/s²) of the sine; z also carries gravity.
@@ -184,23 +183,15 @@ fn captures() -> Vec<Damaged> {
     out
 }
 
-fn within(what: &str, got: f64, want: f64, rel: f64) {
-    assert!(
-        (got / want - 1.0).abs() <= rel,
-        "{what}: got {got}, want {want} (±{:.2} %)",
-        100.0 * rel
-    );
-}
-
 fn check(capture: &Damaged, doc: &Value, via: &str) {
     let name = format!("{} via {via}", capture.name);
-    within(
+    assert_within(
         &format!("{name}: sample_rate_hz"),
         doc["sample_rate_hz"].as_f64().expect("rate"),
         capture.rate_hz,
         1e-3,
     );
-    within(
+    assert_within(
         &format!("{name}: duration_s"),
         doc["duration_s"].as_f64().expect("duration"),
         capture.duration_s,
@@ -212,7 +203,7 @@ fn check(capture: &Damaged, doc: &Value, via: &str) {
         .iter()
         .map(|s| s["duration_s"].as_f64().expect("segment duration"))
         .sum();
-    within(
+    assert_within(
         &format!("{name}: Σ segments"),
         summed,
         doc["duration_s"].as_f64().unwrap(),
@@ -222,7 +213,7 @@ fn check(capture: &Damaged, doc: &Value, via: &str) {
         let got = doc["axes"][axis]["weighted_rms_m_s2"]
             .as_f64()
             .expect("a_w");
-        within(&format!("{name}: a_w {axis}"), got, want, 0.02);
+        assert_within(&format!("{name}: a_w {axis}"), got, want, 0.02);
     }
     if capture.segments > 1 {
         assert!(
@@ -237,22 +228,6 @@ fn check(capture: &Damaged, doc: &Value, via: &str) {
     }
 }
 
-fn analyze(path: &std::path::Path) -> Value {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_vibrolab"))
-        .arg("analyze")
-        .arg(path)
-        .arg("--json")
-        .output()
-        .expect("run vibrolab analyze");
-    assert!(
-        out.status.success(),
-        "analyze {}: {}",
-        path.display(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("analyze --json")
-}
-
 async fn damaged_captures_give_one_right_verdict(app: TestApp) {
     let admin = app.admin_token().await;
     let dir = std::env::temp_dir().join(format!("vibrolab_damaged_{}", std::process::id()));
@@ -260,40 +235,22 @@ async fn damaged_captures_give_one_right_verdict(app: TestApp) {
     for (i, capture) in captures().into_iter().enumerate() {
         let path = dir.join(format!("capture_{i}.txt"));
         std::fs::write(&path, &capture.text).expect("write capture");
-        let cli = analyze(&path);
+        let cli = analyze_json(&path);
         check(&capture, &cli, "vibrolab analyze");
 
-        let session = app
-            .new_session(&admin, &format!("damaged capture {i}"))
-            .await;
-        let stream = app
-            .create(
+        let (stream, _) = app
+            .upload_capture(
                 &admin,
-                &format!("/api/v1/sessions/{session}/streams"),
-                serde_json::json!({"placement": "elbow", "sample_rate_hz": capture.declared_hz}),
+                &format!("damaged capture {i}"),
+                capture.declared_hz,
+                capture.text.clone().into_bytes(),
             )
             .await;
-        let r = reqwest::Client::new()
-            .post(app.url(&format!("/api/v1/streams/{stream}/samples?format=auto")))
-            .bearer_auth(&admin)
-            .body(capture.text.clone())
-            .send()
-            .await
-            .expect("upload");
-        assert_eq!(r.status(), StatusCode::OK, "{}", capture.name);
-        let (s, stored) = app
-            .call(
-                Some(&admin),
-                Method::GET,
-                &format!("/api/v1/streams/{stream}/exposure?kind=hand-arm"),
-                None,
-            )
-            .await;
-        assert_eq!(s, StatusCode::OK, "{}: {stored}", capture.name);
+        let stored = app.hand_arm_exposure(&admin, stream).await;
         check(&capture, &stored, "upload + GET /exposure");
         // One file, one verdict: the same figures from the file and the stored stream.
         for field in ["sample_rate_hz", "duration_s", "a_hv_m_s2"] {
-            within(
+            assert_within(
                 &format!("{}: {field} CLI vs stored", capture.name),
                 stored[field].as_f64().unwrap(),
                 cli[field].as_f64().unwrap(),
