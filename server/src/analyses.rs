@@ -88,8 +88,9 @@ impl Measurement {
             })
     }
 
-    /// The samples of the segments, on their grids, end to end (for charts and
-    /// downloads that show the record; analyses use the segments).
+    /// The longest segment on its grid, as one uniform record (for the analyses
+    /// that need a single record, such as a model comparison; the others use
+    /// every segment).
     pub fn longest_record(&self) -> Result<Triaxial, analysis::Error> {
         let Some(longest) = self.plan.longest() else {
             return Err(analysis::Error::InsufficientData {
