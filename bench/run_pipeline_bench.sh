@@ -38,29 +38,8 @@ while [ $# -gt 0 ]; do
 done
 case ",$variants," in *,tuned,*) ;; *) echo "--variants must include tuned (the ratio's reference)" >&2; exit 2 ;; esac
 
-shared="${VIBROLAB_SHARED:-}"
-if [ -z "$shared" ]; then
-    if [ -f "$repo/../shared/bench/peer_pipeline.py" ]; then shared="$(cd "$repo/../shared" && pwd)"; else shared=/work/shared; fi
-fi
-peer="$shared/bench/peer_pipeline.py"
-[ -f "$peer" ] || { echo "peer not found: $peer (set VIBROLAB_SHARED)" >&2; exit 1; }
-venv="${BENCH_VENV:-$repo/bench/.venv}"
-out="${BENCH_OUT:-$repo/bench/out}"
-mkdir -p "$out"
-
-# 1. Python environment.
-if [ ! -x "$venv/bin/python" ]; then
-    python3 -m venv "$venv"
-fi
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$repo/bench/requirements.txt"
-py="$venv/bin/python"
-
-# 2. The recording, written by the peer itself (cached per duration and rate).
-rec="$out/rec_${hours}h_${fs}hz.npy"
-if [ ! -f "$rec" ]; then
-    echo "# writing the peer's recording to $rec"
-    "$py" "$peer" --hours "$hours" --fs "$fs" --runs 1 --variants tuned --no-tracemalloc --save-npy "$rec" > /dev/null
-fi
+# 1.-2. The peer, the Python environment and the recording (bench/common.sh).
+source "$repo/bench/common.sh"
 
 # 3. The Rust bench binary.
 exe="$(cd "$repo" && cargo bench -p vibrolab-analysis --bench pipeline --no-run 2>&1 \

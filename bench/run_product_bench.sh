@@ -62,15 +62,6 @@ while [ $# -gt 0 ]; do
     esac
 done
 
-shared="${VIBROLAB_SHARED:-}"
-if [ -z "$shared" ]; then
-    if [ -f "$repo/../shared/bench/peer_pipeline.py" ]; then shared="$(cd "$repo/../shared" && pwd)"; else shared=/work/shared; fi
-fi
-peer="$shared/bench/peer_pipeline.py"
-[ -f "$peer" ] || { echo "peer not found: $peer (set VIBROLAB_SHARED)" >&2; exit 1; }
-venv="${BENCH_VENV:-$repo/bench/.venv}"
-out="${BENCH_OUT:-$repo/bench/out}"
-mkdir -p "$out"
 loadavg_start="$(cut -d' ' -f1-3 /proc/loadavg 2>/dev/null || true)"
 
 rows="$(awk -v h="$hours" -v f="$fs" 'BEGIN { printf "%d", h * 3600 * f + 0.5 }')"
@@ -79,20 +70,10 @@ large=no
 [ "$skip_csv" = auto ] && skip_csv="$large"
 [ -z "$runs" ] && { [ "$large" = yes ] && runs=1 || runs=3; }
 
-# 1. Python environment.
-if [ ! -x "$venv/bin/python" ]; then
-    python3 -m venv "$venv"
-fi
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$repo/bench/requirements.txt"
-py="$venv/bin/python"
-
-# 2. The recording (the peer's own) and the researcher's CSV of it.
-rec="$out/rec_${hours}h_${fs}hz.npy"
+# 1.-2. The peer, the Python environment and its recording (bench/common.sh), then the
+# researcher's CSV of it.
+source "$repo/bench/common.sh"
 csv="$out/rec_${hours}h_${fs}hz.csv"
-if [ ! -f "$rec" ]; then
-    echo "# writing the peer's recording to $rec"
-    "$py" "$peer" --hours "$hours" --fs "$fs" --runs 1 --variants tuned --no-tracemalloc --save-npy "$rec" > /dev/null
-fi
 if [ ! -f "$csv" ] || [ "$csv" -ot "$rec" ]; then
     echo "# writing it with pandas to_csv() to $csv"
     "$py" "$repo/bench/product_bench.py" write-csv "$rec" "$csv" --fs "$fs"
