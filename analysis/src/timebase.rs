@@ -116,6 +116,31 @@ pub struct TimeSegment {
 }
 
 impl TimeSegment {
+    /// The input samples of `range` taken as consecutive grid samples from
+    /// `start_s` at `sample_rate_hz`, nothing repaired (what `fit` refines).
+    fn consecutive(
+        range: std::ops::Range<usize>,
+        start_s: f64,
+        sample_rate_hz: f64,
+        cause: SegmentCause,
+    ) -> Self {
+        Self {
+            start_index: range.start,
+            end_index: range.end,
+            start_s,
+            sample_rate_hz,
+            samples: range.len(),
+            filled: 0,
+            duplicates: 0,
+            jitter_s: 0.0,
+            stamp_resolution_s: 0.0,
+            method: GridMethod::Consecutive,
+            cause,
+            gap_s: None,
+            grid_index: None,
+        }
+    }
+
     /// Duration N / fs of its grid, s.
     pub fn duration_s(&self) -> f64 {
         self.samples as f64 / self.sample_rate_hz
@@ -192,21 +217,12 @@ impl SegmentPlan {
     /// (a record without time stamps).
     pub fn uniform(n: usize, sample_rate_hz: f64) -> Self {
         Self {
-            segments: vec![TimeSegment {
-                start_index: 0,
-                end_index: n,
-                start_s: 0.0,
+            segments: vec![TimeSegment::consecutive(
+                0..n,
+                0.0,
                 sample_rate_hz,
-                samples: n,
-                filled: 0,
-                duplicates: 0,
-                jitter_s: 0.0,
-                stamp_resolution_s: 0.0,
-                method: GridMethod::Consecutive,
-                cause: SegmentCause::RecordStart,
-                gap_s: None,
-                grid_index: None,
-            }],
+                SegmentCause::RecordStart,
+            )],
         }
     }
 }
@@ -346,21 +362,7 @@ impl LineFit {
 fn fit(t_s: &[f64], range: std::ops::Range<usize>, cause: SegmentCause) -> TimeSegment {
     let t = &t_s[range.clone()];
     let n = t.len();
-    let mut seg = TimeSegment {
-        start_index: range.start,
-        end_index: range.end,
-        start_s: t[0],
-        sample_rate_hz: f64::NAN,
-        samples: n,
-        filled: 0,
-        duplicates: 0,
-        jitter_s: 0.0,
-        stamp_resolution_s: 0.0,
-        method: GridMethod::Consecutive,
-        cause,
-        gap_s: None,
-        grid_index: None,
-    };
+    let mut seg = TimeSegment::consecutive(range, t[0], f64::NAN, cause);
     let span = t[n - 1] - t[0];
     if n < 2 || span <= 0.0 {
         return seg;
