@@ -321,11 +321,16 @@ def run(args):
             return doc
         return go
 
-    def parse_only(r):
-        out, _, rss = run_child([args.parse_exe, "--file", args.csv, "--runs", str(args.runs)])
-        doc = json.loads(out.strip().splitlines()[-1])
-        doc["child_maxrss_mib"] = rss
-        return doc
+    def parse_only(cores):
+        def go(r):
+            cmd = [args.parse_exe, "--file", args.csv, "--runs", str(args.runs)]
+            # One core: the process may run on CPU 0 only, so the parser uses one thread
+            # (std::thread::available_parallelism follows the affinity mask).
+            out, _, rss = run_child((["taskset", "-c", "0"] if cores == 1 else []) + cmd)
+            doc = json.loads(out.strip().splitlines()[-1])
+            doc["child_maxrss_mib"] = rss
+            return doc
+        return go
 
     def analyze(r):
         runs, rss, docs = [], [], None
@@ -378,7 +383,7 @@ def run(args):
                   ("polars_read_1t", peer("polars_read", {"POLARS_MAX_THREADS": "1"})),
                   ("pandas_tuned", peer("pandas_tuned"))]
         if args.parse_exe:
-            steps += [("parse_only", parse_only)]
+            steps += [("parse_only", parse_only(None)), ("parse_only_1t", parse_only(1))]
         steps += [("analyze", analyze)]
     steps += [("server", server_path), ("tuned", peer("tuned"))]
 
@@ -448,7 +453,8 @@ def summarise(args, rounds, csv_size):
         ("(b) polars read_csv (all cores)", med("polars_read", "median_s"), ""),
         ("(b) polars read_csv, POLARS_MAX_THREADS=1", med("polars_read_1t", "median_s"), ""),
         ("(c) pandas read_csv + tuned scipy pipeline", med("pandas_tuned", "median_s"), ""),
-        ("(p) Vibrolab parse only (parse_bytes, in process)", med("parse_only", "median_s"), ""),
+        ("(p) Vibrolab parse only (parse_bytes, in process, all cores)", med("parse_only", "median_s"), ""),
+        ("(p) Vibrolab parse only, one core (taskset -c 0)", med("parse_only_1t", "median_s"), ""),
         ("(d) vibrolab analyze FILE --json (release, end to end)", med("analyze", "median_s"), ""),
         ("(e) POST /streams/{id}/samples (upload, SQLite)", med("server", "upload", "median_s"),
          mib(worst("server", "upload", "rss_growth_mib_max"))),
@@ -466,7 +472,8 @@ def summarise(args, rounds, csv_size):
         ok = value >= target if ge else value <= target
         return "met" if ok else "NOT met"
 
-    parse_vs_pandas = ratio(t("pandas_read", "median_s"), t("parse_only", "median_s"))
+    parse_vs_pandas = ratio(t("pandas_read", "median_s"), t("parse_only_1t", "median_s"))
+    parse_vs_polars = ratio(t("polars_read", "median_s"), t("parse_only", "median_s"))
     analyze_vs_peer = ratio(t("pandas_tuned", "median_s"), t("analyze", "median_s"))
     upload_vs_pandas = ratio(t("server", "upload", "median_s"), t("pandas_read", "median_s"))
     expo_vs_tuned = ratio(t("tuned", "median_s"), t("server", "exposure_first", "median_s"))
@@ -475,7 +482,10 @@ def summarise(args, rounds, csv_size):
     up_rss = worst("server", "upload", "rss_growth_mib_max")
     ex_rss = worst("server", "exposure_first", "rss_growth_mib_max")
     targets = [
-        ("parse speed-up vs pandas read_csv (pandas s / parse s)", parse_vs_pandas, "x", "(issue's ratio)", ""),
+        ("parse, one core, vs pandas read_csv (pandas s / parse s)", parse_vs_pandas, "x", ">= 2x",
+         verdict(parse_vs_pandas, 2, True)),
+        ("parse, all cores, vs polars read_csv, all cores", parse_vs_polars, "x", ">= 1x",
+         verdict(parse_vs_polars, 1, True)),
         ("analyze end to end vs pandas read_csv + tuned scipy", analyze_vs_peer, "x", ">= 3x",
          verdict(analyze_vs_peer, 3, True)),
         ("upload time / pandas read_csv time", upload_vs_pandas, "x", "<= 2x", verdict(upload_vs_pandas, 2, False)),

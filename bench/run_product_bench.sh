@@ -15,12 +15,13 @@
 #    t_s = n / fs. Both cached in $BENCH_OUT per duration and rate.
 # 3. Builds the release server (cargo build --release -p vibrolab-server; copied to
 #    $BENCH_OUT so a concurrent build in the shared target dir cannot swap it) and,
-#    with --parse-bench, the parse-only bench (server/benches/parse_file.rs; the bench
-#    profile with dev-dependencies is a second full optimised build, ~40 min on 2 cores).
+#    with --parse-bench, the parse-only bench (server/benches/parse_file.rs, built with
+#    the release profile: only the dev-dependencies are compiled on top).
 # 4. R rounds; each runs, every one in a fresh process with one warm-up and K timed
 #    runs (median kept): (a) pandas read_csv, (b) polars read_csv on all cores and
 #    with POLARS_MAX_THREADS=1, (c) pandas read_csv + the peer's tuned pipeline,
-#    (p) Vibrolab's parser alone (parse_bytes, in process), (d) `vibrolab analyze
+#    (p) Vibrolab's parser alone (parse_bytes, in process) on all cores and under
+#    `taskset -c 0` (one core), (d) `vibrolab analyze
 #    FILE --json`, (e) upload (POST /streams/{id}/samples) to a fresh `vibrolab serve`
 #    (SQLite in a temp dir) into 1 + K new streams, with the server's VmRSS sampled
 #    every 10 ms (peak minus before), (f) GET /exposure of each stored stream, first
@@ -96,8 +97,13 @@ exe="$out/vibrolab-release"
 cp "$built" "$exe.tmp" && mv "$exe.tmp" "$exe"
 parse_exe=""
 if [ "$skip_csv" = no ] && [ "$parse_bench" = yes ]; then
-    parse_exe="$(cd "$repo" && cargo bench -p vibrolab-server --bench parse_file --no-run 2>&1 \
-        | sed -n 's/.*Executable .*(\(.*\)).*/\1/p' | tail -1)"
+    # The release profile (shared with the server build above), not `cargo bench`'s.
+    parse_exe="$(cd "$repo" && cargo build --release -p vibrolab-server --bench parse_file --message-format=json 2>/dev/null \
+        | "$py" -c 'import json, sys
+for line in sys.stdin:
+    m = json.loads(line)
+    if m.get("reason") == "compiler-artifact" and m.get("target", {}).get("name") == "parse_file" and m.get("executable"):
+        print(m["executable"])' | tail -1)"
     [ -x "$parse_exe" ] || { echo "could not build the parse_file bench" >&2; exit 1; }
 fi
 

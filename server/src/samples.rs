@@ -28,6 +28,9 @@ pub enum SampleError {
     /// The database failed.
     #[error(transparent)]
     Db(#[from] sqlx::Error),
+    /// The upload's spool file could not be written or read.
+    #[error("upload spool: {0}")]
+    Spool(#[from] std::io::Error),
 }
 
 /// Encodes a block into stored chunks of [`SAMPLES_PER_CHUNK`] samples.
@@ -61,6 +64,161 @@ pub async fn append(
     }
     db::samples::append(db, stream_id, &encode(block, quantum_m_s2)?).await?;
     Ok(block.len())
+}
+
+/// Encoded chunks of an upload, written to a file while the capture is parsed so that
+/// the upload holds one chunk of samples in memory, whatever the capture's length;
+/// stored afterwards in one transaction ([`append_spooled`]). Samples come in any
+/// number at a time and leave in chunks of [`SAMPLES_PER_CHUNK`], as
+/// [`codec::encode_chunks`] cuts a whole block. The file is removed when the spool
+/// is dropped.
+///
+/// Each chunk is encoded on the finest value grid seen up to it (a grid only gets
+/// finer as more decimals appear, and a value on a coarser grid lies on every finer
+/// one), so every value is stored bit for bit, as [`append`] stores it.
+#[derive(Debug)]
+pub struct ChunkSpool {
+    path: std::path::PathBuf,
+    file: std::io::BufWriter<std::fs::File>,
+    pending: SampleBlock,
+    quantum_m_s2: f64,
+    chunks: usize,
+    samples: usize,
+}
+
+impl ChunkSpool {
+    /// A new, empty spool file in `dir` (created if missing).
+    ///
+    /// # Errors
+    /// The file system's.
+    pub fn create(dir: &std::path::Path) -> std::io::Result<Self> {
+        use std::sync::atomic::{AtomicU64, Ordering};
+        static NEXT: AtomicU64 = AtomicU64::new(0);
+        std::fs::create_dir_all(dir)?;
+        let path = dir.join(format!(
+            "upload-{}-{}.chunks",
+            std::process::id(),
+            NEXT.fetch_add(1, Ordering::Relaxed)
+        ));
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create_new(true)
+            .open(&path)?;
+        Ok(Self {
+            path,
+            file: std::io::BufWriter::with_capacity(1 << 16, file),
+            pending: SampleBlock::default(),
+            quantum_m_s2: 1.0,
+            chunks: 0,
+            samples: 0,
+        })
+    }
+
+    /// Adds samples whose values are integer multiples of `quantum_m_s2` (or off every
+    /// grid); every full chunk is encoded and written.
+    ///
+    /// # Errors
+    /// [`SampleError::Codec`] for a block the codec refuses (decreasing times, …),
+    /// [`SampleError::Spool`] when the file cannot be written.
+    pub fn push(&mut self, block: &SampleBlock, quantum_m_s2: f64) -> Result<(), SampleError> {
+        self.pending.append(block);
+        self.quantum_m_s2 = quantum_m_s2;
+        let full = self.pending.len() / SAMPLES_PER_CHUNK * SAMPLES_PER_CHUNK;
+        if full > 0 {
+            let rest = self.pending.slice(full..self.pending.len());
+            let head = std::mem::replace(&mut self.pending, rest);
+            self.write(&head.slice(0..full))?;
+        }
+        Ok(())
+    }
+
+    /// Encodes and writes the last, partial chunk.
+    ///
+    /// # Errors
+    /// As [`ChunkSpool::push`].
+    pub fn finish(&mut self) -> Result<(), SampleError> {
+        let last = std::mem::take(&mut self.pending);
+        if !last.is_empty() {
+            self.write(&last)?;
+        }
+        std::io::Write::flush(&mut self.file)?;
+        Ok(())
+    }
+
+    /// Samples written so far.
+    pub fn samples(&self) -> usize {
+        self.samples
+    }
+
+    fn write(&mut self, block: &SampleBlock) -> Result<(), SampleError> {
+        use std::io::Write;
+        for chunk in codec::encode_chunks(block, self.quantum_m_s2, SAMPLES_PER_CHUNK)? {
+            let len = u32::try_from(chunk.bytes.len())
+                .map_err(|_| std::io::Error::other("chunk larger than 4 GiB"))?;
+            self.file.write_all(&chunk.t_start_s.to_le_bytes())?;
+            self.file.write_all(&chunk.t_end_s.to_le_bytes())?;
+            self.file.write_all(&(chunk.samples as u64).to_le_bytes())?;
+            self.file.write_all(&len.to_le_bytes())?;
+            self.file.write_all(&chunk.bytes)?;
+            self.chunks += 1;
+            self.samples += chunk.samples;
+        }
+        Ok(())
+    }
+
+    /// Reads the chunks back, in order, one per call.
+    fn reader(
+        &mut self,
+    ) -> std::io::Result<impl FnMut() -> std::io::Result<Option<StoredChunk>> + '_> {
+        use std::io::{Read, Seek};
+        std::io::Write::flush(&mut self.file)?;
+        let mut file = std::io::BufReader::with_capacity(1 << 16, self.file.get_ref());
+        file.seek(std::io::SeekFrom::Start(0))?;
+        let mut left = self.chunks;
+        Ok(move || {
+            if left == 0 {
+                return Ok(None);
+            }
+            left -= 1;
+            let mut head = [0u8; 28];
+            file.read_exact(&mut head)?;
+            let field = |at: usize| <[u8; 8]>::try_from(&head[at..at + 8]).unwrap_or_default();
+            let len = u32::from_le_bytes([head[24], head[25], head[26], head[27]]) as usize;
+            let mut payload = vec![0; len];
+            file.read_exact(&mut payload)?;
+            Ok(Some(StoredChunk {
+                seq: 0,
+                t_start_s: f64::from_le_bytes(field(0)),
+                t_end_s: f64::from_le_bytes(field(8)),
+                sample_count: i64::from_le_bytes(field(16)),
+                codec_version: i64::from(codec::CODEC_VERSION),
+                payload,
+            }))
+        })
+    }
+}
+
+impl Drop for ChunkSpool {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
+    }
+}
+
+/// Stores a finished spool's chunks after the stream's last chunk in one transaction,
+/// reading them one at a time: all of them are stored, or none. Returns the samples stored.
+///
+/// # Errors
+/// [`SampleError::Db`], or [`SampleError::Spool`] when the file cannot be read back
+/// (the transaction is then rolled back).
+pub async fn append_spooled(
+    db: &Db,
+    stream_id: i64,
+    spool: &mut ChunkSpool,
+) -> Result<usize, SampleError> {
+    let samples = spool.samples();
+    db::samples::append_each(db, stream_id, spool.reader()?).await?;
+    Ok(samples)
 }
 
 /// Appends a WebSocket ingest batch exactly once: the batch row and its chunks in one

@@ -58,31 +58,46 @@ pub async fn stored_bytes(db: &Db, stream_id: i64) -> Result<i64, sqlx::Error> {
     .await)
 }
 
-/// Inserts `chunks` after the stream's last chunk, inside the open transaction `tx`
-/// (a macro because the transaction's type differs per backend); evaluates to the
-/// sequence number of the first.
-macro_rules! insert_chunks {
-    ($tx:ident, $stream_id:expr, $chunks:expr) => {{
-        let first: i64 = sqlx::query_scalar(
+/// The next free chunk sequence number of a stream, inside the open transaction `tx`
+/// (a macro because the transaction's type differs per backend).
+macro_rules! first_free_seq {
+    ($tx:ident, $stream_id:expr) => {
+        sqlx::query_scalar::<_, i64>(
             "select cast(coalesce(max(seq) + 1, 0) as bigint) from sample_chunks where stream_id = $1",
         )
         .bind($stream_id)
         .fetch_one(&mut *$tx)
+        .await?
+    };
+}
+
+/// Inserts one chunk as number `seq` of the stream, inside the open transaction `tx`.
+macro_rules! insert_chunk {
+    ($tx:ident, $stream_id:expr, $seq:expr, $chunk:expr) => {{
+        let c = $chunk;
+        sqlx::query(
+            "insert into sample_chunks (stream_id, seq, t_start_s, t_end_s, sample_count, codec_version, payload) \
+             values ($1, $2, $3, $4, $5, $6, $7)",
+        )
+        .bind($stream_id)
+        .bind($seq)
+        .bind(c.t_start_s)
+        .bind(c.t_end_s)
+        .bind(c.sample_count)
+        .bind(c.codec_version)
+        .bind(&c.payload)
+        .execute(&mut *$tx)
         .await?;
+    }};
+}
+
+/// Inserts `chunks` after the stream's last chunk, inside the open transaction `tx`;
+/// evaluates to the sequence number of the first.
+macro_rules! insert_chunks {
+    ($tx:ident, $stream_id:expr, $chunks:expr) => {{
+        let first: i64 = first_free_seq!($tx, $stream_id);
         for (i, c) in $chunks.iter().enumerate() {
-            sqlx::query(
-                "insert into sample_chunks (stream_id, seq, t_start_s, t_end_s, sample_count, codec_version, payload) \
-                 values ($1, $2, $3, $4, $5, $6, $7)",
-            )
-            .bind($stream_id)
-            .bind(first + i as i64)
-            .bind(c.t_start_s)
-            .bind(c.t_end_s)
-            .bind(c.sample_count)
-            .bind(c.codec_version)
-            .bind(&c.payload)
-            .execute(&mut *$tx)
-            .await?;
+            insert_chunk!($tx, $stream_id, first + i as i64, c);
         }
         first
     }};
@@ -95,6 +110,26 @@ pub async fn append(db: &Db, stream_id: i64, chunks: &[StoredChunk]) -> Result<(
         insert_chunks!(tx, stream_id, chunks);
     });
     Ok(())
+}
+
+/// As [`append`], with the chunks read one at a time from `next` (an upload's spool,
+/// `samples::ChunkSpool`), so memory holds one chunk: all are stored or none. An error
+/// from `next` rolls the transaction back.
+pub async fn append_each(
+    db: &Db,
+    stream_id: i64,
+    mut next: impl FnMut() -> std::io::Result<Option<StoredChunk>>,
+) -> Result<usize, sqlx::Error> {
+    let stored = crate::in_transaction!(db, tx => {
+        let first: i64 = first_free_seq!(tx, stream_id);
+        let mut count = 0usize;
+        while let Some(chunk) = next().map_err(sqlx::Error::Io)? {
+            insert_chunk!(tx, stream_id, first + count as i64, &chunk);
+            count += 1;
+        }
+        count
+    });
+    Ok(stored)
 }
 
 /// The sequence number a WebSocket client should send next: one past the highest committed batch.

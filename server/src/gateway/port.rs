@@ -178,7 +178,11 @@ impl Batcher {
             if !self.pending.counts.is_empty() && self.pending.quantum_m_s2 != q {
                 out.extend(self.pending.frame(self.period_s));
             }
-            let arrival = taken.arrival_s.get(i).copied().flatten().unwrap_or(now_s);
+            let arrival = taken
+                .arrival_s
+                .as_ref()
+                .and_then(|a| a.get(i).copied())
+                .unwrap_or(now_s);
             let device = taken.device_s.as_ref().map(|d| d[i]);
             let t = self.timebase.next(arrival, device);
             let count = |v: f64| (v / q).round() as i32;

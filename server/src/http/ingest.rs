@@ -216,7 +216,7 @@ async fn session(
                     tracing::error!(error = %e, stream_id, "ingest batch not committed: storage full");
                     json!({"type": "error", "code": "storage_full", "message": "the database is full; the batch was not stored", "next_seq": next_seq})
                 }
-                Err(SampleError::Db(e)) => {
+                Err(e @ (SampleError::Db(_) | SampleError::Spool(_))) => {
                     tracing::warn!(error = %e, stream_id, "ingest batch not committed");
                     json!({"type": "error", "code": "unavailable", "message": "the batch was not committed; back off and resend", "retry_after_s": 2, "next_seq": next_seq})
                 }

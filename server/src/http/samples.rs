@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use axum::Json;
-use axum::body::Body;
+use axum::body::{Body, Bytes};
 use axum::extract::{DefaultBodyLimit, FromRequest, Multipart, Path, Request, State};
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
@@ -19,11 +19,11 @@ use super::streams::authorized_stream;
 use crate::auth::Principal;
 use crate::auth::access::Need;
 use crate::ingest::parse::{
-    FormatChoice, ParseOptions, ParsedCapture, Parser, PrintedUnit, SensorScale,
+    FormatChoice, ParseOptions, ParsedCapture, Parser, PrintedUnit, SensorScale, WarningCode,
 };
+use crate::ingest::upload::{CaptureUpload, ParsedUpload};
 use crate::samples::{self, SampleError};
 use crate::state::AppState;
-use crate::store::SampleBlock;
 use crate::telemetry::Metrics;
 
 /// Routes of this module (uploads have their own size limit, not the JSON one, and an
@@ -192,6 +192,36 @@ pub(super) async fn feed_body(
     limit: usize,
     idle: std::time::Duration,
 ) -> ApiResult<()> {
+    read_body(request, limit, idle, parser).await
+}
+
+/// Where [`read_body`] puts the chunks of a body.
+pub(super) trait BodySink: Send {
+    /// Takes the next chunk.
+    fn take(&mut self, chunk: Bytes) -> impl Future<Output = ApiResult<()>> + Send;
+}
+
+impl BodySink for &mut Parser {
+    async fn take(&mut self, chunk: Bytes) -> ApiResult<()> {
+        self.feed(&chunk);
+        Ok(())
+    }
+}
+
+impl BodySink for &mut CaptureUpload {
+    async fn take(&mut self, chunk: Bytes) -> ApiResult<()> {
+        self.feed(&chunk).await
+    }
+}
+
+/// Reads the body (raw, or the multipart field `file`) chunk by chunk into `take`,
+/// refusing more than `limit` bytes and a body that sends nothing for `idle`.
+async fn read_body(
+    request: Request,
+    limit: usize,
+    idle: std::time::Duration,
+    mut sink: impl BodySink,
+) -> ApiResult<()> {
     let too_large = || {
         ApiError::new(
             StatusCode::PAYLOAD_TOO_LARGE,
@@ -231,7 +261,7 @@ pub(super) async fn feed_body(
                 if received > limit {
                     return Err(too_large());
                 }
-                parser.feed(&chunk);
+                sink.take(chunk).await?;
             }
         }
         if !found {
@@ -247,7 +277,7 @@ pub(super) async fn feed_body(
             if received > limit {
                 return Err(too_large());
             }
-            parser.feed(&chunk);
+            sink.take(chunk).await?;
         }
     }
     Ok(())
@@ -285,30 +315,45 @@ async fn upload_samples(
         nominal_rate: analysis::units::SampleRate::new(stream.sample_rate_hz).ok(),
         ..Default::default()
     };
-    let mut parser = Parser::new(options);
-    feed_body(
+    let mut upload = CaptureUpload::new(
+        state.clone(),
+        Parser::new(options),
+        !q.dry_run,
+        &state.config.data_dir.join("spool"),
+    )?;
+    read_body(
         request,
-        &mut parser,
         state.config.max_upload_bytes,
         state.config.body_timeout,
+        &mut upload,
     )
     .await?;
-    let capture = state.run_cpu(move || parser.finish()).await?;
+    let ParsedUpload {
+        capture,
+        spool,
+        timed,
+    } = upload.finish().await?;
     Metrics::add(&state.metrics.lines_rejected, capture.rejected_count);
-    if q.dry_run || capture.accepted == 0 {
+    let Some(mut spool) = spool.filter(|_| capture.accepted > 0) else {
         return Ok(Json(UploadSummary::new(&capture, false)));
+    };
+    if let Some(w) = capture
+        .warnings
+        .iter()
+        .find(|w| w.code == WarningCode::TimeBaseChanged)
+    {
+        return Err(ApiError::validation("t_s", w.message.clone()));
     }
-    if capture.samples.t_s.len() != capture.accepted {
+    if !timed {
         return Err(ApiError::validation(
             "sample_rate_hz",
             "the capture has no time base; set the stream's nominal sample rate",
         ));
     }
     let summary = UploadSummary::new(&capture, true);
-    let block = SampleBlock::from(capture.samples);
     // The raw values are stored; the sensor's calibration is recorded with the stream.
     crate::db::streams::freeze_calibration(&state.db, id).await?;
-    let stored = samples::append(&state.db, id, &block, capture.quantum_m_s2)
+    let stored = samples::append_spooled(&state.db, id, &mut spool)
         .await
         .map_err(sample_error)?;
     Metrics::add(&state.metrics.samples_ingested, stored as u64);
@@ -328,6 +373,7 @@ pub fn sample_error(e: SampleError) -> ApiError {
     match e {
         SampleError::Codec(c) => ApiError::validation("samples", c.to_string()),
         SampleError::Db(d) => d.into(),
+        SampleError::Spool(e) => ApiError::internal(e),
     }
 }
 

@@ -2,3 +2,4 @@
 //! WebSocket protocol and the serial gateway.
 
 pub mod parse;
+pub mod upload;

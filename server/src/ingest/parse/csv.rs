@@ -17,9 +17,9 @@
 //! separate fields (`;`, tab, or inside quotes).
 
 use super::fields::{number_reason, split_fields};
-use super::number::{parse_number, parse_printed};
+use super::number::{is_number_byte, parse_number, parse_plain, parse_printed};
 use super::timebase::DeviceClock;
-use super::{DecimalSeparator, FieldSeparator, LineKind, PrintedUnit, RejectReason};
+use super::{DecimalSeparator, FieldSeparator, LineKind, PrintedUnit, RawSample, RejectReason};
 
 /// What a header (or plotter label) names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -194,6 +194,67 @@ impl CsvLayout {
             .map(|(_, clock)| clock.unwrap_or(DeviceClock::Millis))
     }
 
+    /// A data row whose fields are all bare numbers, read in one pass over its bytes:
+    /// what [`CsvLayout::classify`] makes of it, for the rows that make up nearly every
+    /// capture. Only once the first row has settled the decimal mark, the unit and the
+    /// clock. `None` sends the line to the general path (`Parser::handle_line`, then
+    /// `classify`): headers, events, quoted or spaced fields, words, a Serial Monitor
+    /// prefix, a wrong field count, anything to reject with a reason.
+    pub fn plain_row(&self, line: &[u8]) -> Option<RawSample> {
+        if !self.plain_row_ready() {
+            return None;
+        }
+        let decimal = self.decimal?;
+        let time_index = self.time.map(|(index, _)| index);
+        let separator = self.separator.char() as u8;
+        let mut wanted = [None; 4];
+        let mut count = 0;
+        let mut rest = line;
+        loop {
+            let slot = self
+                .axes
+                .iter()
+                .position(|&a| a == count)
+                .or_else(|| (time_index == Some(count)).then_some(3));
+            let len = match slot {
+                Some(slot) => {
+                    let (printed, len) = parse_plain(rest, decimal)?;
+                    wanted[slot] = Some(printed);
+                    len
+                }
+                None => rest
+                    .iter()
+                    .position(|&b| b == separator || !is_number_byte(b))
+                    .unwrap_or(rest.len()),
+            };
+            count += 1;
+            match rest.get(len) {
+                None => break,
+                Some(&b) if b == separator => rest = &rest[len + 1..],
+                Some(_) => return None,
+            }
+        }
+        if count != self.columns {
+            return None;
+        }
+        let [Some(x), Some(y), Some(z), time] = wanted else {
+            return None;
+        };
+        if time_index.is_some() && time.is_none() {
+            return None;
+        }
+        Some(RawSample {
+            axes: [x, y, z],
+            device_time: time,
+        })
+    }
+
+    /// True once a row has settled the decimal mark, the unit and the clock, so that
+    /// [`CsvLayout::plain_row`] reads rows.
+    pub fn plain_row_ready(&self) -> bool {
+        self.decimal.is_some() && self.unit.is_some() && !matches!(self.time, Some((_, None)))
+    }
+
     /// Classifies one line: a row, a (repeated) header, or a reject.
     pub fn classify(&mut self, text: &str) -> LineKind {
         if let Some(layout) = parse_header(text) {
@@ -302,5 +363,54 @@ mod tests {
             LineKind::Reject(RejectReason::NonFiniteValue)
         ));
         assert!(matches!(layout.classify("t_ms,x,y,z"), LineKind::Header));
+    }
+
+    /// The one-pass row reader agrees with `classify` wherever it answers, and leaves
+    /// every line it cannot read plainly to it.
+    #[test]
+    fn plain_rows_read_as_classify_reads_them() {
+        let settled = |header: &str, first_row: &str| {
+            let mut layout = parse_header(header).unwrap();
+            assert!(matches!(layout.classify(first_row), LineKind::Sample(_)));
+            layout
+        };
+        let pandas = settled(",t_s,x_m_s2,y_m_s2,z_m_s2", "0,0.0,0.1,0.2,9.81");
+        let excel = settled("t_s;x_g;y_g;z_g", "0,001;-0,12;0,5;1,0");
+        for (layout, line, plain) in [
+            (&pandas, "17,0.017,-8.71113e-05,1.2246468e-16,9.80665", true),
+            (&pandas, "17,0.017,1E+03,+.5,5.", true),
+            (&pandas, ",0.017,1,2,3", true),
+            (&pandas, "17,0.017,nan,2,3", false),
+            (&pandas, "17,0.017, 1,2,3", false),
+            (&pandas, "17,0.017,\"1\",2,3", false),
+            (&pandas, "17,0.017,1,2", false),
+            (&pandas, "17,0.017,1,2,3,4", false),
+            (&pandas, "x,t_s,x_m_s2,y_m_s2,z_m_s2", false),
+            (&pandas, "12:00:01.250 -> 17,0.017,1,2,3", false),
+            (&pandas, "a7,0.017,1,2,3", false),
+            (&pandas, "", false),
+            (&pandas, "17,0.017,1e999,2,3", false),
+            (&excel, "0,002;-1,5E-03;0,25;1", true),
+            (&excel, "0.002;-1.5;0.25;1", false),
+            (&excel, "0,002;-0,12;\"0,5\";1,0", false),
+        ] {
+            let mut classified = layout.clone();
+            let expected = match classified.classify(line) {
+                LineKind::Sample(sample) => Some(sample),
+                _ => None,
+            };
+            let read = layout.plain_row(line.as_bytes());
+            assert_eq!(read.is_some(), plain, "{line:?}");
+            if read.is_some() {
+                assert_eq!(read, expected, "{line:?}");
+                assert_eq!(
+                    &classified, layout,
+                    "a plain row changes no layout: {line:?}"
+                );
+            }
+        }
+        // Before the first row has settled the unit and the decimal mark: none.
+        let fresh = parse_header("t_ms,x,y,z").unwrap();
+        assert_eq!(fresh.plain_row(b"12,69,103,267"), None);
     }
 }

@@ -109,6 +109,19 @@ impl LineSplitter {
         self.next_number - 1
     }
 
+    /// Numbers one line split elsewhere (`Parser::feed_in_parallel`), which must lie
+    /// where the splitter stands: at the start of a line.
+    pub fn number_next(&mut self) -> u64 {
+        debug_assert!(!self.started && !self.after_cr);
+        self.next_number += 1;
+        self.next_number - 1
+    }
+
+    /// True when the splitter stands at the start of a line.
+    pub fn at_line_start(&self) -> bool {
+        !self.started && !self.after_cr
+    }
+
     fn carry(&mut self, bytes: &[u8], arrival_s: Option<f64>) {
         if !self.started {
             self.started = true;

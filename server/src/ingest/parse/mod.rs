@@ -66,7 +66,7 @@ use detect::Grammar;
 use lines::{LineSplitter, RawLine};
 use number::Printed;
 use serial_monitor::DayClock;
-use timebase::{ClockStep, ClockTracker, TimeInputs};
+use timebase::{ClockStep, ClockTracker, TimeInputs, Timeline, TimelineMode};
 pub use timebase::{DeviceClock, TimeSource};
 
 /// A sketch's output format.
@@ -360,6 +360,9 @@ pub enum WarningCode {
     UnterminatedLastLine,
     /// More lines were rejected or skipped than are listed.
     ListTruncated,
+    /// Samples were timed as they streamed in, and the capture then changed how its
+    /// samples are timed (a time column that appears or disappears).
+    TimeBaseChanged,
 }
 
 /// A warning with its explanation.
@@ -568,8 +571,9 @@ pub struct TakenSamples {
     /// The device clock of each sample (s, unwrapped, restarting at a board
     /// reset), when the format prints one.
     pub device_s: Option<Vec<f64>>,
-    /// Arrival time of each sample's line, when fed with [`Parser::feed_at`].
-    pub arrival_s: Vec<Option<f64>>,
+    /// Arrival time of each sample's line, when every line was fed with
+    /// [`Parser::feed_at`] (or carried a Serial Monitor prefix).
+    pub arrival_s: Option<Vec<f64>>,
     /// Index (in these samples) where a new [`Segment`] starts, and why.
     pub segment_starts: Vec<(usize, SegmentCause)>,
     /// Every value is an integer multiple of this (m/s²).
@@ -590,6 +594,15 @@ impl TakenSamples {
     }
 }
 
+/// Samples with their times, taken from a running parser ([`Parser::take_timed`]).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct TimedSamples {
+    /// The samples, `t_s` resolved (seconds from the capture's first sample).
+    pub samples: Samples,
+    /// Every value is an integer multiple of this (m/s²), or off every grid.
+    pub quantum_m_s2: f64,
+}
+
 /// An incremental parser: feed bytes as they arrive, then [`Parser::finish`].
 #[derive(Debug)]
 pub struct Parser {
@@ -605,8 +618,18 @@ pub struct Parser {
     samples: Samples,
     /// Samples handed out by [`Parser::take_samples`].
     taken: usize,
+    /// Samples handed out, timed, by [`Parser::take_timed`].
+    timed: usize,
+    /// The time base of the samples handed out by [`Parser::take_timed`].
+    timeline: Option<Timeline>,
+    /// A timed take happened and the capture then changed how it is timed.
+    time_base_changed: bool,
+    /// Sums of the axis values accepted (m/s²), for the gravity check.
+    axis_sums: [f64; 3],
     device_s: Vec<f64>,
-    arrival_s: Vec<Option<f64>>,
+    /// Arrival times of the samples, kept while every sample has one.
+    arrival_s: Vec<f64>,
+    arrivals_complete: bool,
     segments: Vec<Segment>,
     rejected: Vec<Rejected>,
     rejected_count: u64,
@@ -652,8 +675,13 @@ impl Parser {
             reset_pending: false,
             samples: Samples::default(),
             taken: 0,
+            timed: 0,
+            timeline: None,
+            time_base_changed: false,
+            axis_sums: [0.0; 3],
             device_s: Vec::new(),
             arrival_s: Vec::new(),
+            arrivals_complete: true,
             segments: Vec::new(),
             rejected: Vec::new(),
             rejected_count: 0,
@@ -675,6 +703,93 @@ impl Parser {
         self.feed_chunk(bytes, None);
     }
 
+    /// As [`Parser::feed`], reading the rows of a large CSV chunk on `threads` threads.
+    ///
+    /// The first [`PARALLEL_HEAD_BYTES`] go through [`Parser::feed`] (the format is
+    /// detected and the first row settles the layout). The rest, cut into blocks of
+    /// [`PARALLEL_BLOCK_BYTES`] just after a line feed, is read ahead by the threads,
+    /// each taking every `threads`-th block: lines are split and rows of bare numbers
+    /// parsed there. This thread then takes the blocks in order and handles each line
+    /// as [`Parser::feed`] would (numbering, the clock, duplicates, segments, every
+    /// other line through the general path), so the result is the same; the threads
+    /// stay at most two blocks ahead of it, so memory stays bounded. Anything but a
+    /// settled CSV, or one thread, is fed as one chunk.
+    pub fn feed_in_parallel(&mut self, bytes: &[u8], threads: usize) {
+        let head = cut_after_line_feed(bytes, PARALLEL_HEAD_BYTES.min(bytes.len()));
+        self.feed(&bytes[..head]);
+        let body_end = match memchr::memrchr(b'\n', &bytes[head..]) {
+            Some(last) => head + last + 1,
+            None => head,
+        };
+        let layout = match &self.grammar {
+            Some(Grammar::Csv(layout)) if layout.plain_row_ready() => layout.clone(),
+            _ => return self.feed(&bytes[head..]),
+        };
+        if threads < 2
+            || body_end - head < 2 * PARALLEL_BLOCK_BYTES
+            || !self.splitter.at_line_start()
+        {
+            return self.feed(&bytes[head..]);
+        }
+        let body = &bytes[head..body_end];
+        let mut blocks = Vec::new();
+        let mut start = 0;
+        while start < body.len() {
+            let end = cut_after_line_feed(body, (start + PARALLEL_BLOCK_BYTES).min(body.len()));
+            blocks.push(&body[start..end]);
+            start = end;
+        }
+        std::thread::scope(|scope| {
+            let receivers: Vec<_> = (0..threads)
+                .map(|worker| {
+                    let (sender, receiver) = std::sync::mpsc::sync_channel(1);
+                    let (layout, blocks) = (&layout, &blocks);
+                    scope.spawn(move || {
+                        for block in blocks.iter().skip(worker).step_by(threads) {
+                            if sender.send(read_ahead(layout, block)).is_err() {
+                                return;
+                            }
+                        }
+                    });
+                    receiver
+                })
+                .collect();
+            // A header that changes the layout (a reset into another sketch) makes the
+            // rows read ahead with the old one stale: they take the general path.
+            let mut stale = false;
+            for index in 0..blocks.len() {
+                let Ok(lines) = receivers[index % threads].recv() else {
+                    break;
+                };
+                for line in lines {
+                    let changes_layout = matches!(line, ReadAhead::Line(_));
+                    self.handle_read_ahead(line, stale);
+                    if changes_layout && !stale {
+                        stale = !matches!(&self.grammar, Some(Grammar::Csv(now)) if *now == layout);
+                    }
+                }
+            }
+        });
+        self.feed(&bytes[body_end..]);
+    }
+
+    fn handle_read_ahead(&mut self, line: ReadAhead<'_>, stale: bool) {
+        let number = self.splitter.number_next();
+        match line {
+            ReadAhead::Row(sample, bytes) if !stale => {
+                let text = std::str::from_utf8(bytes).unwrap_or_default();
+                self.apply_kind(number, LineKind::Sample(sample), text, None);
+            }
+            ReadAhead::Row(_, bytes) | ReadAhead::Line(bytes) => self.handle_line(RawLine {
+                number,
+                bytes: &bytes[..bytes.len().min(lines::MAX_LINE_BYTES)],
+                truncated: bytes.len() > lines::MAX_LINE_BYTES,
+                terminated: true,
+                arrival_s: None,
+            }),
+        }
+    }
+
     /// Feeds a chunk that arrived at host time `arrival_s` (seconds on any
     /// monotonic clock). Each line takes the time of the chunk its first byte
     /// came in, as the IDE 2 Serial Monitor does.
@@ -687,9 +802,9 @@ impl Parser {
         self.splitter.lines()
     }
 
-    /// Samples accepted so far.
+    /// Samples accepted so far (not counting those taken with [`Parser::take_samples`]).
     pub fn accepted(&self) -> usize {
-        self.samples.line.len()
+        self.timed + self.samples.line.len()
     }
 
     /// The format, once detected.
@@ -740,6 +855,7 @@ impl Parser {
     /// builds its own time base. A later [`Parser::finish`] covers only the
     /// samples not taken.
     pub fn take_samples(&mut self) -> TakenSamples {
+        debug_assert_eq!(self.timed, 0, "take_samples and take_timed do not mix");
         let n = self.samples.line.len();
         self.taken += n;
         let samples = std::mem::take(&mut self.samples);
@@ -751,13 +867,87 @@ impl Parser {
             z_m_s2: samples.z_m_s2,
             line: samples.line,
             device_s: (self.clock.is_some() && device_s.len() == n).then_some(device_s),
-            arrival_s: std::mem::take(&mut self.arrival_s),
+            arrival_s: std::mem::replace(&mut self.arrivals_complete, true)
+                .then(|| std::mem::take(&mut self.arrival_s)),
             segment_starts: std::mem::take(&mut self.segments)
                 .into_iter()
                 .map(|s| (s.start_index, s.cause))
                 .collect(),
             rejected: std::mem::take(&mut self.rejected),
         }
+    }
+
+    /// Removes and returns the samples accepted so far with their times, once at least
+    /// `min_samples` wait and their times resolve as they come: from a device clock, or
+    /// from the declared rate for a format that prints no time (arrival times do not:
+    /// their rate is fitted over the whole capture). An upload stores these while it
+    /// parses, so its memory does not grow with the capture. [`Parser::finish`] times
+    /// the rest the same way; its summary (counts, rate, jitter, segments, warnings)
+    /// covers every sample, taken or not, and its `samples` hold the rest. Not to be
+    /// mixed with [`Parser::take_samples`].
+    pub fn take_timed(&mut self, min_samples: usize) -> Option<TimedSamples> {
+        let n = self.samples.line.len();
+        if n == 0 || n < min_samples || self.time_base_changed {
+            return None;
+        }
+        let mode = self.timeline_mode()?;
+        if self.timeline.as_ref().is_some_and(|t| t.mode() != mode) {
+            self.time_base_changed = true;
+            return None;
+        }
+        let quantum_m_s2 = self.quantum_m_s2();
+        let t_s = self.time_buffered(mode);
+        let mut samples = std::mem::take(&mut self.samples);
+        samples.t_s = t_s;
+        self.timed += n;
+        self.device_s.clear();
+        self.arrival_s.clear();
+        Some(TimedSamples {
+            samples,
+            quantum_m_s2,
+        })
+    }
+
+    /// How the buffered samples are timed one by one, if they can be.
+    fn timeline_mode(&self) -> Option<TimelineMode> {
+        if self.clock.is_some() {
+            (self.device_s.len() == self.samples.line.len()).then_some(TimelineMode::DeviceClock)
+        } else if !self.arrivals_complete {
+            self.options.nominal_rate.map(TimelineMode::NominalRate)
+        } else {
+            None
+        }
+    }
+
+    /// Times the buffered samples on the parser's [`Timeline`] (started on first use),
+    /// setting the start time of the segments they begin.
+    fn time_buffered(&mut self, mode: TimelineMode) -> Vec<f64> {
+        let nominal = self.options.nominal_rate;
+        let timeline = self
+            .timeline
+            .get_or_insert_with(|| Timeline::new(mode, nominal));
+        let n = self.samples.line.len();
+        let device_s = (mode == TimelineMode::DeviceClock).then_some(&self.device_s);
+        let arrival_s = self.arrivals_complete.then_some(&self.arrival_s);
+        let mut starts = self
+            .segments
+            .iter_mut()
+            .filter(|s| s.start_index >= self.timed)
+            .peekable();
+        let mut t_s = Vec::with_capacity(n);
+        for i in 0..n {
+            let starting = starts.next_if(|s| s.start_index == self.timed + i);
+            let t = timeline.push(
+                device_s.map(|d| d[i]),
+                arrival_s.and_then(|a| a.get(i).copied()),
+                starting.is_some(),
+            );
+            if let Some(segment) = starting {
+                segment.start_s = t;
+            }
+            t_s.push(t);
+        }
+        t_s
     }
 
     fn feed_chunk(&mut self, bytes: &[u8], arrival_s: Option<f64>) {
@@ -786,6 +976,14 @@ impl Parser {
     }
 
     fn handle_line(&mut self, line: RawLine<'_>) {
+        // Nearly every line of a CSV capture is a row of bare numbers: read at once.
+        if let Some(Grammar::Csv(layout)) = &self.grammar
+            && !line.truncated
+            && let Some(sample) = layout.plain_row(line.bytes)
+            && let Ok(text) = std::str::from_utf8(line.bytes)
+        {
+            return self.apply_kind(line.number, LineKind::Sample(sample), text, line.arrival_s);
+        }
         if line.truncated {
             return self.reject(line.number, RejectReason::LineTooLong, line.bytes);
         }
@@ -851,6 +1049,10 @@ impl Parser {
             return self.reject(number, RejectReason::FormatNotDetected, text.as_bytes());
         };
         let kind = grammar.classify(text);
+        self.apply_kind(number, kind, text, arrival_s);
+    }
+
+    fn apply_kind(&mut self, number: u64, kind: LineKind, text: &str, arrival_s: Option<f64>) {
         let first = number == 1;
         match kind {
             LineKind::Banner | LineKind::Header => {
@@ -863,7 +1065,7 @@ impl Parser {
                 if let Some(held) = self.held.take() {
                     self.accept(held.number, held.sample, held.arrival_s, &held.text);
                 }
-                if self.taken > 0 || !self.samples.line.is_empty() {
+                if self.taken + self.timed > 0 || !self.samples.line.is_empty() {
                     self.reset_pending = true;
                 }
                 if let Some(clock) = self.clock.as_mut() {
@@ -940,7 +1142,7 @@ impl Parser {
         {
             return self.reject(number, RejectReason::ValueOutOfRange, text.as_bytes());
         }
-        let mut cause = if self.taken == 0 && self.samples.line.is_empty() {
+        let mut cause = if self.taken + self.timed == 0 && self.samples.line.is_empty() {
             Some(SegmentCause::CaptureStart)
         } else if self.reset_pending {
             Some(SegmentCause::BoardReset)
@@ -966,7 +1168,7 @@ impl Parser {
         self.reset_pending = false;
         if let Some(cause) = cause {
             self.segments.push(Segment {
-                start_index: self.samples.line.len(),
+                start_index: self.timed + self.samples.line.len(),
                 start_line: number,
                 start_s: 0.0,
                 cause,
@@ -991,11 +1193,21 @@ impl Parser {
                 None => self.off_grid_values += 1,
             }
         }
+        for (sum, value) in self.axis_sums.iter_mut().zip(values) {
+            *sum += value;
+        }
         self.samples.x_m_s2.push(values[0]);
         self.samples.y_m_s2.push(values[1]);
         self.samples.z_m_s2.push(values[2]);
         self.samples.line.push(number);
-        self.arrival_s.push(arrival_s);
+        match arrival_s {
+            Some(t) if self.arrivals_complete => self.arrival_s.push(t),
+            Some(_) => {}
+            None => {
+                self.arrivals_complete = false;
+                self.arrival_s = Vec::new();
+            }
+        }
     }
 
     fn units(&self, grammar: &Grammar) -> PrintedUnit {
@@ -1030,23 +1242,65 @@ impl Parser {
         }
     }
 
-    fn build(mut self) -> ParsedCapture {
-        let n = self.samples.line.len();
+    /// The times of the buffered samples: along the [`Timeline`] when they resolve one
+    /// by one (continuing the one [`Parser::take_timed`] started), else from their
+    /// arrival times over the whole capture.
+    fn resolve_times(&mut self) -> timebase::Resolved {
+        let mode = self.timeline_mode();
+        let continues = match (&self.timeline, mode) {
+            (None, _) => true,
+            (Some(timeline), Some(mode)) => timeline.mode() == mode,
+            (Some(_), None) => false,
+        };
+        if !continues || self.time_base_changed {
+            self.time_base_changed = true;
+            let mut resolved = timebase::resolve(
+                &TimeInputs {
+                    device_s: None,
+                    arrival_s: None,
+                    segment_starts: &[],
+                    nominal: None,
+                },
+                0,
+            );
+            resolved.warnings.push(Warning::new(
+                WarningCode::TimeBaseChanged,
+                "the capture changes how its samples are timed part-way (a time column that appears or \
+                 disappears): upload it whole with ?stream=false or split it at the change",
+            ));
+            return resolved;
+        }
+        if let Some(mode) = mode {
+            let t_s = self.time_buffered(mode);
+            let mut resolved = timebase::resolve(
+                &TimeInputs {
+                    device_s: None,
+                    arrival_s: None,
+                    segment_starts: &[],
+                    nominal: self.options.nominal_rate,
+                },
+                0,
+            );
+            if let Some(timeline) = &self.timeline {
+                timeline.summarise(&mut resolved);
+                resolved.start_arrival_s = self
+                    .arrivals_complete
+                    .then(|| timeline.first_arrival_s())
+                    .flatten();
+            }
+            resolved.t_s = t_s;
+            return resolved;
+        }
+        let starts: Vec<usize> = self.segments.iter().map(|s| s.start_index).collect();
         let resolved = timebase::resolve(
             &TimeInputs {
-                device_s: self.clock.is_some().then_some(self.device_s.as_slice()),
-                arrival_s: &self.arrival_s,
-                segment_starts: &self
-                    .segments
-                    .iter()
-                    .map(|s| s.start_index)
-                    .collect::<Vec<_>>(),
+                device_s: None,
+                arrival_s: self.arrivals_complete.then_some(self.arrival_s.as_slice()),
+                segment_starts: &starts,
                 nominal: self.options.nominal_rate,
             },
-            n,
+            self.samples.line.len(),
         );
-        let mut warnings = std::mem::take(&mut self.warnings);
-        warnings.extend(resolved.warnings);
         for segment in &mut self.segments {
             segment.start_s = resolved
                 .t_s
@@ -1054,6 +1308,18 @@ impl Parser {
                 .copied()
                 .unwrap_or(0.0);
         }
+        resolved
+    }
+
+    fn build(mut self) -> ParsedCapture {
+        let n = self.samples.line.len();
+        let resolved = self.resolve_times();
+        let last_t_s = match &self.timeline {
+            Some(timeline) => timeline.last_t_s(),
+            None => resolved.t_s.last().copied(),
+        };
+        let mut warnings = std::mem::take(&mut self.warnings);
+        warnings.extend(resolved.warnings);
         let quantum_m_s2 = self.quantum_m_s2();
         let units = match &self.grammar {
             Some(grammar) => self.units(grammar),
@@ -1067,7 +1333,7 @@ impl Parser {
             )),
             Some(_) => {}
         }
-        if let Some(warning) = gravity_check(&self.samples, units, self.scale()) {
+        if let Some(warning) = gravity_check(self.axis_sums, self.timed + n, units, self.scale()) {
             warnings.push(warning);
         }
         if n > 0 && self.duplicates.samples as f64 > DUPLICATE_WARNING_FRACTION * n as f64 {
@@ -1095,12 +1361,9 @@ impl Parser {
             ));
         }
         self.rejected.sort_by_key(|r| r.line);
-        let duration_s = match (
-            resolved.t_s.first(),
-            resolved.t_s.last(),
-            resolved.sample_rate_hz,
-        ) {
-            (Some(first), Some(last), Some(rate)) => last - first + 1.0 / rate,
+        // Every time base starts the first sample at 0 s.
+        let duration_s = match (last_t_s, resolved.sample_rate_hz) {
+            (Some(last), Some(rate)) => last + 1.0 / rate,
             _ => 0.0,
         };
         self.samples.t_s = resolved.t_s;
@@ -1118,7 +1381,7 @@ impl Parser {
                 .clock
                 .as_ref()
                 .and(self.grammar.as_ref().and_then(Grammar::clock)),
-            accepted: n,
+            accepted: self.timed + n,
             samples: self.samples,
             lines: self.splitter.lines(),
             rejected: self.rejected,
@@ -1147,18 +1410,18 @@ impl Parser {
 
 /// Mean acceleration vector magnitude vs 1 g: catches a wrong unit or scale.
 /// Any orientation at rest (and any zero-mean vibration) reads |mean a| = g.
-fn gravity_check(samples: &Samples, units: PrintedUnit, scale: SensorScale) -> Option<Warning> {
+fn gravity_check(
+    sums: [f64; 3],
+    n: usize,
+    units: PrintedUnit,
+    scale: SensorScale,
+) -> Option<Warning> {
     const MIN_SAMPLES: usize = 10;
-    let n = samples.x_m_s2.len();
     if n < MIN_SAMPLES {
         return None;
     }
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / n as f64;
-    let magnitude_g = (mean(&samples.x_m_s2).powi(2)
-        + mean(&samples.y_m_s2).powi(2)
-        + mean(&samples.z_m_s2).powi(2))
-    .sqrt()
-        / STANDARD_GRAVITY_M_S2;
+    let [x, y, z] = sums.map(|sum| sum / n as f64);
+    let magnitude_g = (x.powi(2) + y.powi(2) + z.powi(2)).sqrt() / STANDARD_GRAVITY_M_S2;
     if (0.7..=1.3).contains(&magnitude_g) {
         return None;
     }
@@ -1178,11 +1441,59 @@ fn gravity_check(samples: &Samples, units: PrintedUnit, scale: SensorScale) -> O
     ))
 }
 
-/// Parses a complete capture held in memory.
+/// Parses a complete capture held in memory, on every core the process may use
+/// (see [`Parser::feed_in_parallel`]); the result is the same as from one
+/// [`Parser::feed`].
 pub fn parse_bytes(bytes: &[u8], options: ParseOptions) -> ParsedCapture {
+    let threads = std::thread::available_parallelism().map_or(1, usize::from);
     let mut parser = Parser::new(options);
-    parser.feed(bytes);
+    parser.feed_in_parallel(bytes, threads);
     parser.finish()
+}
+
+/// Bytes of a capture read by [`Parser::feed`] alone before the rest is split among
+/// threads: enough for the detector and the first rows to settle the layout.
+const PARALLEL_HEAD_BYTES: usize = 64 << 10;
+/// Bytes each reading thread takes at a time.
+const PARALLEL_BLOCK_BYTES: usize = 2 << 20;
+
+/// A line read ahead by a worker thread of [`Parser::feed_in_parallel`].
+enum ReadAhead<'a> {
+    /// A row of bare numbers ([`csv::CsvLayout::plain_row`]).
+    Row(RawSample, &'a [u8]),
+    /// Any other line, for the general path.
+    Line(&'a [u8]),
+}
+
+/// The lines of `block` (which ends with a line feed), each read as a plain row
+/// where it is one.
+fn read_ahead<'a>(layout: &csv::CsvLayout, block: &'a [u8]) -> Vec<ReadAhead<'a>> {
+    let mut out = Vec::with_capacity(block.len() / 32);
+    let mut rest = block;
+    while let Some(end) = memchr::memchr2(b'\n', b'\r', rest) {
+        let line = &rest[..end];
+        out.push(
+            match (line.len() <= lines::MAX_LINE_BYTES)
+                .then(|| layout.plain_row(line))
+                .flatten()
+            {
+                Some(sample) => ReadAhead::Row(sample, line),
+                None => ReadAhead::Line(line),
+            },
+        );
+        let crlf = rest[end] == b'\r' && rest.get(end + 1) == Some(&b'\n');
+        rest = &rest[end + 1 + usize::from(crlf)..];
+    }
+    debug_assert!(rest.is_empty(), "a block ends with a line feed");
+    out
+}
+
+/// Where `bytes` is best cut at or after `at`: just past the next line feed.
+fn cut_after_line_feed(bytes: &[u8], at: usize) -> usize {
+    match bytes.get(at..).and_then(|tail| memchr::memchr(b'\n', tail)) {
+        Some(offset) => at + offset + 1,
+        None => bytes.len(),
+    }
 }
 
 /// Parses a capture from a reader, chunk by chunk.

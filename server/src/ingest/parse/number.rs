@@ -82,29 +82,64 @@ pub(crate) fn parse_number(
     decimal: Option<DecimalSeparator>,
 ) -> Result<Printed, NumberError> {
     let text = unquote(field.trim_ascii());
-    let (sign_len, body) = match text.first() {
-        Some(b'-' | b'+') => (1, &text[1..]),
-        _ => (0, text),
-    };
-    if is_non_finite_word(body) {
-        return Err(NumberError::NonFinite);
-    }
-    let scan = scan(body, decimal).ok_or(NumberError::Invalid)?;
-    let value = match scan.mark {
-        Some(DecimalSeparator::Comma) => {
-            convert_with_point(text, sign_len + scan.mark_at).ok_or(NumberError::Invalid)?
+    match parse_prefix(text, decimal) {
+        Ok((printed, len)) if len == text.len() => Ok(printed),
+        Err(NumberError::NonFinite) => Err(NumberError::NonFinite),
+        _ => {
+            let body = match text.first() {
+                Some(b'-' | b'+') => &text[1..],
+                _ => text,
+            };
+            Err(match is_non_finite_word(body) {
+                true => NumberError::NonFinite,
+                false => NumberError::Invalid,
+            })
         }
-        _ => fast_float2::parse::<f64, _>(text).map_err(|_| NumberError::Invalid)?,
+    }
+}
+
+/// Parses the number at the start of `text` (std's grammar, see the module docs) and
+/// returns it with the bytes it spans; what follows is the caller's to check.
+/// [`NumberError::NonFinite`] for a value beyond the f64 range.
+fn parse_prefix(
+    text: &[u8],
+    decimal: Option<DecimalSeparator>,
+) -> Result<(Printed, usize), NumberError> {
+    let sign_len = usize::from(matches!(text.first(), Some(b'-' | b'+')));
+    let (scan, body_len) = scan(&text[sign_len..], decimal).ok_or(NumberError::Invalid)?;
+    let number = &text[..sign_len + body_len];
+    let value = match scan.exact_value() {
+        Some(magnitude) if sign_len == 1 && text[0] == b'-' => -magnitude,
+        Some(magnitude) => magnitude,
+        None => match scan.mark {
+            Some(DecimalSeparator::Comma) => convert_with_point(number, sign_len + scan.mark_at)
+                .ok_or(NumberError::Invalid)?,
+            _ => fast_float2::parse::<f64, _>(number).map_err(|_| NumberError::Invalid)?,
+        },
     };
     if !value.is_finite() {
         return Err(NumberError::NonFinite);
     }
-    Ok(Printed {
+    let printed = Printed {
         value,
         grid: scan.grid(),
         integer: scan.mark.is_none() && !scan.exponent_printed,
         mark: scan.mark,
-    })
+    };
+    Ok((printed, number.len()))
+}
+
+/// A field that is a bare number (`-8.71113e-05`, `9,81` with a decimal comma) at the
+/// start of `text`, with the bytes it spans: no quotes, no leading spaces, no words.
+/// `None` for anything else; the caller then takes the general path
+/// ([`parse_number`]), which names the reason.
+pub(crate) fn parse_plain(text: &[u8], decimal: DecimalSeparator) -> Option<(Printed, usize)> {
+    parse_prefix(text, Some(decimal)).ok()
+}
+
+/// A byte a printed number may hold (digits, sign, marks, exponent).
+pub(crate) fn is_number_byte(byte: u8) -> bool {
+    matches!(byte, b'0'..=b'9' | b'-' | b'+' | b'.' | b',' | b'e' | b'E')
 }
 
 /// The field inside one pair of double quotes, trimmed again (`" 1.5 "`).
@@ -136,9 +171,42 @@ struct Scan {
     /// Index of the decimal mark in the body.
     mark_at: usize,
     exponent_printed: bool,
+    /// The digits read as one integer, from the first non-zero digit (valid while
+    /// `mantissa_digits` ≤ 19).
+    mantissa: u64,
+    /// Digits from the first non-zero one on.
+    mantissa_digits: u32,
+    /// The value is `mantissa × 10^exponent10`.
+    exponent10: i64,
 }
 
+/// The powers of ten an f64 holds exactly: 10^k = 2^k · 5^k, and 5^22 < 2^53.
+const EXACT_POWERS_OF_TEN: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
 impl Scan {
+    /// The magnitude when it is found with one correctly rounded operation
+    /// (Clinger's fast path: an integer below 2^53 times or over an exact power of
+    /// ten), as fast-float2 and std themselves start; `None` for the rest.
+    fn exact_value(&self) -> Option<f64> {
+        if self.mantissa_digits == 0 {
+            return Some(0.0);
+        }
+        if self.mantissa_digits > 19 || self.mantissa > 1 << 53 {
+            return None;
+        }
+        let mantissa = self.mantissa as f64;
+        let power =
+            EXACT_POWERS_OF_TEN.get(usize::try_from(self.exponent10.unsigned_abs()).ok()?)?;
+        Some(if self.exponent10 < 0 {
+            mantissa / power
+        } else {
+            mantissa * power
+        })
+    }
+
     /// The grid closest to the printed decimals on which the value is an
     /// integer of at most [`MAX_GRID_DIGITS`] digits, at most [`MAX_GRID_DECIMALS`].
     fn grid(&self) -> Option<u8> {
@@ -158,8 +226,17 @@ impl Scan {
     }
 }
 
-/// Checks std's float grammar on the unsigned body; `None` if it is not a number.
-fn scan(body: &[u8], decimal: Option<DecimalSeparator>) -> Option<Scan> {
+/// Reads std's float grammar from the start of the unsigned body; with the bytes it
+/// spans, or `None` if no number starts there (no mantissa digit, or an exponent
+/// mark without digits).
+fn scan(body: &[u8], decimal: Option<DecimalSeparator>) -> Option<(Scan, usize)> {
+    let digits_from = |at: usize| {
+        body[at..]
+            .iter()
+            .position(|b| !b.is_ascii_digit())
+            .map_or(body.len(), |end| at + end)
+    };
+    let integer_end = digits_from(0);
     let mut scan = Scan {
         significant: 0,
         trailing_zeros: 0,
@@ -167,69 +244,67 @@ fn scan(body: &[u8], decimal: Option<DecimalSeparator>) -> Option<Scan> {
         mark: None,
         mark_at: 0,
         exponent_printed: false,
+        mantissa: 0,
+        mantissa_digits: 0,
+        exponent10: 0,
     };
-    let mut digits = 0usize;
-    let mut fraction_digits: i64 = 0;
-    let mut i = 0;
-    while i < body.len() {
-        let b = body[i];
-        match b {
-            b'0'..=b'9' => {
-                digits += 1;
-                if scan.mark.is_some() {
-                    fraction_digits += 1;
-                }
-                if b == b'0' {
-                    if scan.significant > 0 {
-                        scan.trailing_zeros += 1;
-                    }
-                } else {
-                    scan.significant += scan.trailing_zeros + 1;
-                    scan.trailing_zeros = 0;
-                }
-            }
-            b'.' | b',' if scan.mark.is_none() => {
-                let mark = if b == b'.' {
-                    DecimalSeparator::Point
-                } else {
-                    DecimalSeparator::Comma
-                };
-                if decimal.is_some_and(|allowed| allowed != mark) {
-                    return None;
-                }
-                scan.mark = Some(mark);
-                scan.mark_at = i;
-            }
-            b'e' | b'E' => break,
-            _ => return None,
+    let mut end = integer_end;
+    let mut fraction = 0..0;
+    if let Some(&b) = body.get(integer_end)
+        && (b == b'.' || b == b',')
+    {
+        let mark = if b == b'.' {
+            DecimalSeparator::Point
+        } else {
+            DecimalSeparator::Comma
+        };
+        if decimal.is_none_or(|allowed| allowed == mark) {
+            scan.mark = Some(mark);
+            scan.mark_at = integer_end;
+            end = digits_from(integer_end + 1);
+            fraction = integer_end + 1..end;
         }
-        i += 1;
     }
-    if digits == 0 {
+    if integer_end == 0 && fraction.is_empty() {
         return None;
     }
-    let mut exponent: i64 = 0;
-    if i < body.len() {
-        scan.exponent_printed = true;
-        let rest = &body[i + 1..];
-        let (negative, exponent_digits) = match rest.first() {
-            Some(b'-') => (true, &rest[1..]),
-            Some(b'+') => (false, &rest[1..]),
-            _ => (false, rest),
-        };
-        if exponent_digits.is_empty() || !exponent_digits.iter().all(u8::is_ascii_digit) {
-            return None;
+    let digits = body[..integer_end].iter().chain(&body[fraction.clone()]);
+    for &d in digits {
+        let d = d - b'0';
+        if d == 0 {
+            if scan.significant > 0 {
+                scan.trailing_zeros += 1;
+            }
+        } else {
+            scan.significant += scan.trailing_zeros + 1;
+            scan.trailing_zeros = 0;
         }
-        // Saturating: anything past ±10^6 is 0 or overflow for an f64 anyway.
-        for &d in exponent_digits {
-            exponent = (exponent * 10 + i64::from(d - b'0')).min(1_000_000);
-        }
-        if negative {
-            exponent = -exponent;
+        if scan.mantissa_digits > 0 || d != 0 {
+            scan.mantissa_digits += 1;
+            scan.mantissa = scan.mantissa.wrapping_mul(10).wrapping_add(u64::from(d));
         }
     }
-    scan.decimals = fraction_digits - exponent;
-    Some(scan)
+    let mut exponent: i64 = 0;
+    if let Some(b'e' | b'E') = body.get(end) {
+        let signed = matches!(body.get(end + 1), Some(b'-' | b'+'));
+        let digits_start = end + 1 + usize::from(signed);
+        let digits_end = digits_from(digits_start.min(body.len()));
+        if digits_end <= digits_start {
+            return None;
+        }
+        scan.exponent_printed = true;
+        // Saturating: anything past ±10^6 is 0 or overflow for an f64 anyway.
+        for &d in &body[digits_start..digits_end] {
+            exponent = (exponent * 10 + i64::from(d - b'0')).min(1_000_000);
+        }
+        if body[end + 1] == b'-' {
+            exponent = -exponent;
+        }
+        end = digits_end;
+    }
+    scan.decimals = fraction.len() as i64 - exponent;
+    scan.exponent10 = -scan.decimals;
+    Some((scan, end))
 }
 
 /// Converts `text` with the decimal comma at `comma_at` replaced by a point.

@@ -516,3 +516,149 @@ mod numbers_as_printed {
         }
     }
 }
+
+/// Parses `capture` fed in `chunk`-byte pieces, taking timed samples whenever at least
+/// `min` wait, and returns the concatenated samples with the final summary.
+fn parse_timed(
+    capture: &[u8],
+    options: ParseOptions,
+    chunk: usize,
+    min: usize,
+) -> (Samples, ParsedCapture, usize) {
+    let mut parser = Parser::new(options);
+    let mut samples = Samples::default();
+    let mut takes = 0;
+    let mut append = |s: Samples| {
+        samples.t_s.extend(s.t_s);
+        samples.x_m_s2.extend(s.x_m_s2);
+        samples.y_m_s2.extend(s.y_m_s2);
+        samples.z_m_s2.extend(s.z_m_s2);
+        samples.line.extend(s.line);
+    };
+    for piece in capture.chunks(chunk) {
+        parser.feed(piece);
+        if let Some(timed) = parser.take_timed(min) {
+            takes += 1;
+            append(timed.samples);
+        }
+    }
+    let mut rest = parser.finish();
+    append(std::mem::take(&mut rest.samples));
+    (samples, rest, takes)
+}
+
+/// Timing samples as they stream in (an upload) gives, concatenated, exactly what a
+/// whole-capture parse gives: times, values, lines, and a summary (rate, jitter,
+/// segments and their start times, warnings, counts) that covers every sample.
+#[test]
+fn timed_takes_while_feeding_match_one_parse() {
+    // A CSV with a device clock, a clock restart, a repeated header (board reset), a
+    // corrupt line, jitter and a gap; and a sketch format timed by its nominal rate.
+    let mut csv = String::from("t_ms,x_g,y_g,z_g\n");
+    let mut t = 1000u64;
+    for i in 0..3000u64 {
+        t += 2 + (i % 7 == 0) as u64;
+        if i == 1200 {
+            t += 4000;
+        }
+        csv += &format!("{t},{:.4},-0.0125,1.0{}\n", (i as f64 * 0.01).sin(), i % 10);
+        if i == 1500 {
+            csv += "12,nan,0,1\n";
+        }
+        if i == 2000 {
+            csv += "t_ms,x_g,y_g,z_g\n";
+            t = 7;
+        }
+        if i == 2600 {
+            t = 3;
+        }
+    }
+    let mut sketch = String::from(ADAFRUIT_BANNER);
+    for i in 0..900 {
+        sketch.push_str(&adafruit_line(f64::from(i % 50) * 0.25 - 3.0));
+        if i == 600 {
+            sketch.push_str(ADAFRUIT_BANNER);
+        }
+    }
+    let nominal = ParseOptions {
+        nominal_rate: SampleRate::new(100.0).ok(),
+        ..Default::default()
+    };
+    for (name, capture, options) in [
+        ("csv", csv.as_bytes(), ParseOptions::default()),
+        ("adafruit", sketch.as_bytes(), nominal),
+    ] {
+        let whole = parse_bytes(capture, options);
+        assert!(whole.segments.len() >= 2, "{name}: {:?}", whole.segments);
+        for (chunk, min) in [(1, 1), (37, 100), (4096, 1000), (100_000, 1)] {
+            let (samples, rest, takes) = parse_timed(capture, options, chunk, min);
+            if whole.accepted >= 2 * min && chunk < capture.len() {
+                assert!(takes > 0, "{name}: nothing was taken early");
+            }
+            assert_eq!(samples, whole.samples, "{name} in {chunk}-byte chunks");
+            let summary = ParsedCapture {
+                samples: whole.samples.clone(),
+                ..rest
+            };
+            assert_eq!(summary, whole, "{name} in {chunk}-byte chunks");
+        }
+    }
+}
+
+/// Arrival-timed captures are fitted whole: nothing is taken before the end.
+#[test]
+fn arrival_timed_captures_are_not_taken_early() {
+    let mut parser = Parser::new(ParseOptions::default());
+    for i in 0..200 {
+        parser.feed_at(adafruit_line(0.5).as_bytes(), f64::from(i) * 0.01);
+    }
+    assert!(parser.take_timed(1).is_none());
+    assert_eq!(parser.finish().samples.t_s.len(), 200);
+}
+
+/// Reading a large CSV on several threads gives exactly what one thread gives: every
+/// sample, line number, rejected line, segment and warning, across block boundaries,
+/// CRLF endings, a reset into a sketch with another column order, and a cut last line.
+#[test]
+fn parallel_reading_matches_one_thread() {
+    let mut csv = String::from(",t_s,x_m_s2,y_m_s2,z_m_s2\r\n");
+    let mut n = 0u64;
+    let mut row = |csv: &mut String, t: f64, v: f64| {
+        n += 1;
+        *csv += &format!("{n},{t:?},{v:e},{:?},9.80665\r\n", v * 0.5);
+    };
+    for i in 0..120_000 {
+        let t = f64::from(i) / 1000.0;
+        row(&mut csv, t, (t * 300.0).sin() * 1e-4);
+        if i % 25_000 == 7 {
+            csv += "17,0.5,nan,1,2\r\n\r\n  \r\n\"3\",1,2,3,4\r\n";
+        }
+    }
+    // A reset into a sketch that prints its columns in another order.
+    csv += "z_m_s2,y_m_s2,x_m_s2,t_s\n";
+    for i in 0..60_000 {
+        let t = f64::from(i) / 1000.0;
+        csv += &format!(
+            "{:?},0.25,{:e},{t:?}\n",
+            9.80665 + t * 1e-6,
+            (t * 70.0).cos()
+        );
+    }
+    csv += "9.8,0.25,0.1"; // cut, unterminated
+    let bytes = csv.as_bytes();
+    assert!(
+        bytes.len() > 3 * PARALLEL_BLOCK_BYTES,
+        "{} bytes",
+        bytes.len()
+    );
+    let mut one = Parser::new(ParseOptions::default());
+    one.feed(bytes);
+    let one = one.finish();
+    assert!(one.segments.len() >= 2, "{:?}", one.segments);
+    assert!(one.rejected_count > 10);
+    for threads in [2, 3, 8] {
+        let mut parser = Parser::new(ParseOptions::default());
+        parser.feed_in_parallel(bytes, threads);
+        assert_eq!(parser.finish(), one, "{threads} threads");
+    }
+}

@@ -164,8 +164,8 @@ impl ClockTracker {
 pub(crate) struct TimeInputs<'a> {
     /// Unwrapped device time per sample (s), if the format prints one.
     pub device_s: Option<&'a [f64]>,
-    /// Host arrival time per sample (s), where known.
-    pub arrival_s: &'a [Option<f64>],
+    /// Host arrival time per sample (s), when every sample has one.
+    pub arrival_s: Option<&'a [f64]>,
     /// Index of the first sample of each segment (starts with 0 when non-empty).
     pub segment_starts: &'a [usize],
     /// The rate the stream was declared with.
@@ -199,53 +199,42 @@ fn segment_ranges(starts: &[usize], n: usize) -> Vec<std::ops::Range<usize>> {
 /// Computes sample times, rate and jitter (see the module docs for the method).
 pub(crate) fn resolve(inputs: &TimeInputs<'_>, n: usize) -> Resolved {
     let segments = segment_ranges(inputs.segment_starts, n);
-    let arrivals: Option<Vec<f64>> = (inputs.arrival_s.len() == n)
-        .then(|| inputs.arrival_s.iter().copied().collect())
-        .flatten();
+    let arrivals = inputs.arrival_s.filter(|a| a.len() == n);
     let mut resolved = Resolved {
         t_s: Vec::new(),
         source: TimeSource::None,
         sample_rate_hz: inputs.nominal.map(SampleRate::hz),
         jitter_s: None,
-        start_arrival_s: arrivals.as_ref().and_then(|a| a.first().copied()),
+        start_arrival_s: arrivals.and_then(|a| a.first().copied()),
         warnings: Vec::new(),
     };
     if n == 0 {
         return resolved;
     }
-    if let Some(device_s) = inputs.device_s.filter(|d| d.len() == n) {
-        from_device(
-            device_s,
-            arrivals.as_deref(),
+    if inputs.device_s.is_some_and(|d| d.len() == n) {
+        resolved.t_s.reserve(n);
+        along_timeline(
+            TimelineMode::DeviceClock,
+            inputs,
+            arrivals,
             &segments,
-            inputs.nominal,
             &mut resolved,
         );
     } else if let Some(arrivals) = arrivals {
-        from_arrivals(&arrivals, &segments, inputs.nominal, &mut resolved);
+        from_arrivals(arrivals, &segments, inputs.nominal, &mut resolved);
     } else if let Some(rate) = inputs.nominal {
-        resolved.source = TimeSource::NominalRate;
-        resolved.t_s = Vec::with_capacity(n);
-        for (k, seg) in segments.iter().enumerate() {
-            let start_s = if k == 0 {
-                0.0
-            } else {
-                resolved.t_s.last().copied().unwrap_or(0.0) + RESET_GAP_S.max(rate.period_s())
-            };
-            resolved
-                .t_s
-                .extend((0..seg.len()).map(|i| start_s + i as f64 * rate.period_s()));
-        }
-        if segments.len() > 1 {
-            resolved.warnings.push(Warning::new(
-                WarningCode::ResetGapUnknown,
-                format!(
-                    "{} board resets: without timestamps the time lost in each reset is unknown; \
-                     each segment starts {RESET_GAP_S} s after the previous one (a lower bound) and is analysed on its own",
-                    segments.len() - 1
-                ),
-            ));
-        }
+        resolved.t_s.reserve(n);
+        let inputs = TimeInputs {
+            device_s: None,
+            ..*inputs
+        };
+        along_timeline(
+            TimelineMode::NominalRate(rate),
+            &inputs,
+            None,
+            &segments,
+            &mut resolved,
+        );
     } else {
         resolved.warnings.push(Warning::new(
             WarningCode::NoTimeBase,
@@ -256,70 +245,215 @@ pub(crate) fn resolve(inputs: &TimeInputs<'_>, n: usize) -> Resolved {
     resolved
 }
 
-fn from_device(
-    device_s: &[f64],
-    arrivals: Option<&[f64]>,
-    segments: &[std::ops::Range<usize>],
+/// How a [`Timeline`] times its samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum TimelineMode {
+    /// From the unwrapped device clock.
+    DeviceClock,
+    /// One declared period per sample.
+    NominalRate(SampleRate),
+}
+
+/// Sample times from a device clock or a nominal rate, resolved one sample at a time
+/// in capture order, with the rate, jitter and gap statistics accumulated on the way.
+/// [`resolve`] runs it over a whole capture and an upload runs it as the capture
+/// streams in (`Parser::take_timed`): the same arithmetic, so both give one verdict.
+///
+/// Within a segment `t = start + (device − device at the segment's start)` (or
+/// `start + j / rate`). A segment after a reset starts at its arrival time when
+/// the samples have one, never less than one period after the previous sample,
+/// else [`RESET_GAP_S`] (or one period, if longer) later; the period there is
+/// the mean device-clock step so far, else the declared one.
+#[derive(Debug, Clone)]
+pub(crate) struct Timeline {
+    mode: TimelineMode,
     nominal: Option<SampleRate>,
-    resolved: &mut Resolved,
-) {
-    let intervals: Vec<f64> = segments
-        .iter()
-        .flat_map(|seg| device_s[seg.clone()].windows(2).map(|w| w[1] - w[0]))
-        .collect();
-    let span_s: f64 = intervals.iter().sum();
-    let mean_dt = (!intervals.is_empty() && span_s > 0.0).then(|| span_s / intervals.len() as f64);
-    if let Some(mean_dt) = mean_dt {
-        resolved.sample_rate_hz = Some(1.0 / mean_dt);
-        let variance = intervals
-            .iter()
-            .map(|dt| (dt - mean_dt).powi(2))
-            .sum::<f64>()
-            / intervals.len() as f64;
-        resolved.jitter_s = Some(variance.sqrt());
-        check_nominal(nominal, 1.0 / mean_dt, span_s, resolved);
+    last_t_s: Option<f64>,
+    segment_start_s: f64,
+    segment_origin_s: f64,
+    index_in_segment: usize,
+    previous_device_s: Option<f64>,
+    first_arrival_s: Option<f64>,
+    segments: usize,
+    unknown_gaps: usize,
+    /// Device-clock steps within segments: count, sum, and Welford's running mean and
+    /// sum of squared deviations.
+    steps: usize,
+    span_s: f64,
+    step_mean_s: f64,
+    step_m2: f64,
+    long_steps: usize,
+}
+
+impl Timeline {
+    pub fn new(mode: TimelineMode, nominal: Option<SampleRate>) -> Self {
+        Self {
+            mode,
+            nominal,
+            last_t_s: None,
+            segment_start_s: 0.0,
+            segment_origin_s: 0.0,
+            index_in_segment: 0,
+            previous_device_s: None,
+            first_arrival_s: None,
+            segments: 0,
+            unknown_gaps: 0,
+            steps: 0,
+            span_s: 0.0,
+            step_mean_s: 0.0,
+            step_m2: 0.0,
+            long_steps: 0,
+        }
     }
-    let gaps = intervals.iter().filter(|dt| **dt > GAP_WARNING_S).count();
-    if gaps > 0 {
-        resolved.warnings.push(Warning::new(
-            WarningCode::TimestampGap,
-            format!(
-                "{gaps} steps of the device clock are longer than {GAP_WARNING_S} s (lines lost?)"
-            ),
-        ));
+
+    pub fn mode(&self) -> TimelineMode {
+        self.mode
     }
-    let period_s = mean_dt.or(nominal.map(SampleRate::period_s)).unwrap_or(0.0);
-    resolved.source = TimeSource::DeviceClock;
-    resolved.t_s = Vec::with_capacity(device_s.len());
-    let mut unknown_gaps = 0;
-    for seg in segments {
-        let start_s = match resolved.t_s.last() {
-            None => 0.0,
-            Some(&previous) => {
-                let earliest = previous + period_s;
-                match arrivals {
-                    Some(a) => (a[seg.start] - a[0]).max(earliest),
-                    None => {
-                        unknown_gaps += 1;
-                        previous + RESET_GAP_S.max(period_s)
+
+    /// The mean device-clock step so far, when the clock has advanced.
+    fn mean_step_s(&self) -> Option<f64> {
+        (self.steps > 0 && self.span_s > 0.0).then(|| self.span_s / self.steps as f64)
+    }
+
+    /// The time of the next sample (`device_s` in device-clock mode; `arrival_s` when
+    /// every sample so far has one), which starts a new segment when `new_segment`.
+    pub fn push(
+        &mut self,
+        device_s: Option<f64>,
+        arrival_s: Option<f64>,
+        new_segment: bool,
+    ) -> f64 {
+        if self.last_t_s.is_none() {
+            self.first_arrival_s = arrival_s;
+        }
+        if new_segment || self.last_t_s.is_none() {
+            self.segments += 1;
+            self.segment_start_s = match (self.last_t_s, self.mode) {
+                (None, _) => 0.0,
+                (Some(previous), TimelineMode::DeviceClock) => {
+                    let period_s = self
+                        .mean_step_s()
+                        .or(self.nominal.map(SampleRate::period_s))
+                        .unwrap_or(0.0);
+                    match (arrival_s, self.first_arrival_s) {
+                        (Some(a), Some(a0)) => (a - a0).max(previous + period_s),
+                        _ => {
+                            self.unknown_gaps += 1;
+                            previous + RESET_GAP_S.max(period_s)
+                        }
                     }
                 }
+                (Some(previous), TimelineMode::NominalRate(rate)) => {
+                    previous + RESET_GAP_S.max(rate.period_s())
+                }
+            };
+            self.segment_origin_s = device_s.unwrap_or(0.0);
+            self.index_in_segment = 0;
+            self.previous_device_s = None;
+        }
+        let t_s = match self.mode {
+            TimelineMode::DeviceClock => {
+                let device_s = device_s.unwrap_or(self.segment_origin_s);
+                if let Some(previous) = self.previous_device_s {
+                    let step_s = device_s - previous;
+                    self.steps += 1;
+                    self.span_s += step_s;
+                    let delta = step_s - self.step_mean_s;
+                    self.step_mean_s += delta / self.steps as f64;
+                    self.step_m2 += delta * (step_s - self.step_mean_s);
+                    self.long_steps += usize::from(step_s > GAP_WARNING_S);
+                }
+                self.previous_device_s = Some(device_s);
+                self.segment_start_s + (device_s - self.segment_origin_s)
+            }
+            TimelineMode::NominalRate(rate) => {
+                self.segment_start_s + self.index_in_segment as f64 * rate.period_s()
             }
         };
-        let origin = device_s[seg.start];
-        resolved
-            .t_s
-            .extend(device_s[seg.clone()].iter().map(|d| start_s + (d - origin)));
+        self.index_in_segment += 1;
+        self.last_t_s = Some(t_s);
+        t_s
     }
-    if unknown_gaps > 0 {
-        resolved.warnings.push(Warning::new(
-            WarningCode::ResetGapUnknown,
-            format!(
-                "{unknown_gaps} clock restarts without arrival times: each segment starts {RESET_GAP_S} s after the \
-                 previous one (a lower bound) and is analysed on its own"
-            ),
-        ));
+
+    /// The arrival time of the first sample pushed, if it had one.
+    pub fn first_arrival_s(&self) -> Option<f64> {
+        self.first_arrival_s
     }
+
+    /// The time of the last sample pushed.
+    pub fn last_t_s(&self) -> Option<f64> {
+        self.last_t_s
+    }
+
+    /// The source, rate, jitter and warnings of every sample pushed, into `resolved`.
+    pub fn summarise(&self, resolved: &mut Resolved) {
+        match self.mode {
+            TimelineMode::DeviceClock => {
+                resolved.source = TimeSource::DeviceClock;
+                if let Some(mean_s) = self.mean_step_s() {
+                    resolved.sample_rate_hz = Some(1.0 / mean_s);
+                    resolved.jitter_s = Some((self.step_m2 / self.steps as f64).max(0.0).sqrt());
+                    check_nominal(self.nominal, 1.0 / mean_s, self.span_s, resolved);
+                }
+                if self.long_steps > 0 {
+                    resolved.warnings.push(Warning::new(
+                        WarningCode::TimestampGap,
+                        format!(
+                            "{} steps of the device clock are longer than {GAP_WARNING_S} s (lines lost?)",
+                            self.long_steps
+                        ),
+                    ));
+                }
+                if self.unknown_gaps > 0 {
+                    resolved.warnings.push(Warning::new(
+                        WarningCode::ResetGapUnknown,
+                        format!(
+                            "{} clock restarts without arrival times: each segment starts {RESET_GAP_S} s after the \
+                             previous one (a lower bound) and is analysed on its own",
+                            self.unknown_gaps
+                        ),
+                    ));
+                }
+            }
+            TimelineMode::NominalRate(rate) => {
+                resolved.source = TimeSource::NominalRate;
+                resolved.sample_rate_hz = Some(rate.hz());
+                if self.segments > 1 {
+                    resolved.warnings.push(Warning::new(
+                        WarningCode::ResetGapUnknown,
+                        format!(
+                            "{} board resets: without timestamps the time lost in each reset is unknown; \
+                             each segment starts {RESET_GAP_S} s after the previous one (a lower bound) and is analysed on its own",
+                            self.segments - 1
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+}
+
+/// Runs a [`Timeline`] over a whole capture.
+fn along_timeline(
+    mode: TimelineMode,
+    inputs: &TimeInputs<'_>,
+    arrivals: Option<&[f64]>,
+    segments: &[std::ops::Range<usize>],
+    resolved: &mut Resolved,
+) {
+    let mut timeline = Timeline::new(mode, inputs.nominal);
+    let device_s = inputs.device_s;
+    for seg in segments {
+        for i in seg.clone() {
+            let t = timeline.push(
+                device_s.map(|d| d[i]),
+                arrivals.map(|a| a[i]),
+                i == seg.start,
+            );
+            resolved.t_s.push(t);
+        }
+    }
+    timeline.summarise(resolved);
 }
 
 fn from_arrivals(
@@ -454,14 +588,14 @@ mod tests {
     fn arrival_envelope_removes_latency() {
         // 100 Hz samples; chunks of 4 lines arrive 3 ms after the last line of the chunk.
         let n = 40;
-        let arrival: Vec<Option<f64>> = (0..n)
-            .map(|i| Some(5.0 + (i / 4 * 4 + 3) as f64 * 0.01 + 0.003))
+        let arrival: Vec<f64> = (0..n)
+            .map(|i| 5.0 + (i / 4 * 4 + 3) as f64 * 0.01 + 0.003)
             .collect();
         let nominal = SampleRate::new(100.0).ok();
         let resolved = resolve(
             &TimeInputs {
                 device_s: None,
-                arrival_s: &arrival,
+                arrival_s: Some(&arrival),
                 segment_starts: &[0],
                 nominal,
             },
