@@ -322,14 +322,22 @@ def run(args):
         return go
 
     def parse_only(cores):
+        """`vibrolab parse FILE --json`: read + parse, end to end, in a fresh process."""
         def go(r):
-            cmd = [args.parse_exe, "--file", args.csv, "--runs", str(args.runs)]
             # One core: the process may run on CPU 0 only, so the parser uses one thread
             # (std::thread::available_parallelism follows the affinity mask).
-            out, _, rss = run_child((["taskset", "-c", "0"] if cores == 1 else []) + cmd)
-            doc = json.loads(out.strip().splitlines()[-1])
-            doc["child_maxrss_mib"] = rss
-            return doc
+            cmd = (["taskset", "-c", "0"] if cores == 1 else []) + [args.exe, "parse", args.csv, "--json"]
+            runs, rss, out = [], [], None
+            for i in range(args.runs + 1):                  # the first is the warm-up
+                out, dt, peak = run_child(cmd)
+                if i:
+                    runs.append(dt)
+                    rss.append(peak)
+            doc = json.loads(out)
+            return dict(median_s=median(runs), runs_s=runs, child_maxrss_mib=max(rss),
+                        format=doc.get("format"), accepted=doc.get("accepted"),
+                        rejected_count=doc.get("rejected_count"), sample_rate_hz=doc.get("sample_rate_hz"),
+                        first_rejected=(doc.get("rejected") or [None])[0])
         return go
 
     def analyze(r):
@@ -382,8 +390,7 @@ def run(args):
                   ("polars_read", peer("polars_read")),
                   ("polars_read_1t", peer("polars_read", {"POLARS_MAX_THREADS": "1"})),
                   ("pandas_tuned", peer("pandas_tuned"))]
-        if args.parse_exe:
-            steps += [("parse_only", parse_only(None)), ("parse_only_1t", parse_only(1))]
+        steps += [("parse_only", parse_only(None)), ("parse_only_1t", parse_only(1))]
         steps += [("analyze", analyze)]
     steps += [("server", server_path), ("tuned", peer("tuned"))]
 
@@ -453,8 +460,8 @@ def summarise(args, rounds, csv_size):
         ("(b) polars read_csv (all cores)", med("polars_read", "median_s"), ""),
         ("(b) polars read_csv, POLARS_MAX_THREADS=1", med("polars_read_1t", "median_s"), ""),
         ("(c) pandas read_csv + tuned scipy pipeline", med("pandas_tuned", "median_s"), ""),
-        ("(p) Vibrolab parse only (parse_bytes, in process, all cores)", med("parse_only", "median_s"), ""),
-        ("(p) Vibrolab parse only, one core (taskset -c 0)", med("parse_only_1t", "median_s"), ""),
+        ("(p) vibrolab parse FILE --json (read + parse, all cores)", med("parse_only", "median_s"), ""),
+        ("(p) the same on one core (taskset -c 0)", med("parse_only_1t", "median_s"), ""),
         ("(d) vibrolab analyze FILE --json (release, end to end)", med("analyze", "median_s"), ""),
         ("(e) POST /streams/{id}/samples (upload, SQLite)", med("server", "upload", "median_s"),
          mib(worst("server", "upload", "rss_growth_mib_max"))),
@@ -552,7 +559,7 @@ def summarise(args, rounds, csv_size):
                  else "check: every row accepted, a_hv within 2 % of the peer's")
     notes.append("server VmHWM per round (MiB): " + ", ".join(
         "%.0f" % v for v in (g(r, "server", "server_vm_hwm_mib") for r in rounds) if v is not None))
-    notes.append("peak RSS (MiB): vibrolab analyze %s, parse_file %s, pandas read_csv %s, polars %s, "
+    notes.append("peak RSS (MiB): vibrolab analyze %s, vibrolab parse %s, pandas read_csv %s, polars %s, "
                  "pandas + tuned %s, tuned alone %s" % tuple(
                      "%.0f" % v if v is not None else "-" for v in (
                          worst("analyze", "maxrss_mib"), worst("parse_only", "child_maxrss_mib"),
@@ -611,7 +618,6 @@ def main():
     r.add_argument("--npy", required=True)
     r.add_argument("--peer", required=True)
     r.add_argument("--exe", required=True, help="release vibrolab binary")
-    r.add_argument("--parse-exe", help="the parse_file bench binary")
     r.add_argument("--skip-csv", action="store_true")
     r.add_argument("--no-warmup", action="store_true", help="no warm-up upload/exposure (large inputs)")
     r.add_argument("--json", required=True)

@@ -5,7 +5,7 @@
 # order of the measurements round by round so all see the same machine load.
 #
 #   bench/run_product_bench.sh [--hours H] [--fs HZ] [--rounds R] [--runs K]
-#                              [--skip-csv | --with-csv] [--parse-bench]
+#                              [--skip-csv | --with-csv]
 #
 # 1. Installs bench/requirements.txt (pinned numpy, scipy, pandas, polars) into a
 #    venv ($BENCH_VENV, default bench/.venv) with pip.
@@ -14,15 +14,12 @@
 #    repr floats, some in exponent notation), columns t_s,x_m_s2,y_m_s2,z_m_s2,
 #    t_s = n / fs. Both cached in $BENCH_OUT per duration and rate.
 # 3. Builds the release server (cargo build --release -p vibrolab-server; copied to
-#    $BENCH_OUT so a concurrent build in the shared target dir cannot swap it) and,
-#    with --parse-bench, the parse-only bench (server/benches/parse_file.rs, built with
-#    the release profile: only the dev-dependencies are compiled on top).
+#    $BENCH_OUT so a concurrent build in the shared target dir cannot swap it).
 # 4. R rounds; each runs, every one in a fresh process with one warm-up and K timed
 #    runs (median kept): (a) pandas read_csv, (b) polars read_csv on all cores and
 #    with POLARS_MAX_THREADS=1, (c) pandas read_csv + the peer's tuned pipeline,
-#    (p) Vibrolab's parser alone (parse_bytes, in process) on all cores and under
-#    `taskset -c 0` (one core), (d) `vibrolab analyze
-#    FILE --json`, (e) upload (POST /streams/{id}/samples) to a fresh `vibrolab serve`
+#    (p) `vibrolab parse FILE --json` (read and parse, no analysis) on all cores and
+#    under `taskset -c 0` (one core), (d) `vibrolab analyze FILE --json`, (e) upload (POST /streams/{id}/samples) to a fresh `vibrolab serve`
 #    (SQLite in a temp dir) into 1 + K new streams, with the server's VmRSS sampled
 #    every 10 ms (peak minus before), (f) GET /exposure of each stored stream, first
 #    computation and cached second call, with RSS growth, (g) the peer's tuned
@@ -48,7 +45,6 @@ fs=1000
 rounds=3
 runs=""
 skip_csv=auto
-parse_bench=no
 while [ $# -gt 0 ]; do
     case "$1" in
         --hours) hours="$2"; shift 2 ;;
@@ -57,7 +53,6 @@ while [ $# -gt 0 ]; do
         --runs) runs="$2"; shift 2 ;;
         --skip-csv) skip_csv=yes; shift ;;
         --with-csv) skip_csv=no; shift ;;
-        --parse-bench) parse_bench=yes; shift ;;
         -h|--help) sed -n '2,41p' "$0"; exit 0 ;;
         *) echo "unknown argument $1" >&2; exit 2 ;;
     esac
@@ -80,7 +75,7 @@ if [ ! -f "$csv" ] || [ "$csv" -ot "$rec" ]; then
     "$py" "$repo/bench/product_bench.py" write-csv "$rec" "$csv" --fs "$fs"
 fi
 
-# 3. The release server and the parse-only bench.
+# 3. The release server.
 echo "# building the release server (cargo build --release -p vibrolab-server)"
 (cd "$repo" && cargo build --release -p vibrolab-server --bin vibrolab --message-format=json-render-diagnostics \
     > "$out/.build.json")
@@ -95,24 +90,11 @@ print(exe or "")' "$out/.build.json")"
 [ -x "$built" ] || { echo "could not build the release server" >&2; exit 1; }
 exe="$out/vibrolab-release"
 cp "$built" "$exe.tmp" && mv "$exe.tmp" "$exe"
-parse_exe=""
-if [ "$skip_csv" = no ] && [ "$parse_bench" = yes ]; then
-    # The release profile (shared with the server build above), not `cargo bench`'s.
-    parse_exe="$(cd "$repo" && cargo build --release -p vibrolab-server --bench parse_file --message-format=json 2>/dev/null \
-        | "$py" -c 'import json, sys
-for line in sys.stdin:
-    m = json.loads(line)
-    if m.get("reason") == "compiler-artifact" and m.get("target", {}).get("name") == "parse_file" and m.get("executable"):
-        print(m["executable"])' | tail -1)"
-    [ -x "$parse_exe" ] || { echo "could not build the parse_file bench" >&2; exit 1; }
-fi
-
 # 4.-5. The rounds, the table, the JSON.
 stamp="$(date -u +%Y%m%dT%H%M%SZ)"
 extra=()
 [ "$skip_csv" = yes ] && extra+=(--skip-csv)
 [ "$large" = yes ] && extra+=(--no-warmup)
-[ -n "$parse_exe" ] && extra+=(--parse-exe "$parse_exe")
 git_rev="$(cd "$repo" && git rev-parse --short HEAD 2>/dev/null || true)$(cd "$repo" && git diff --quiet HEAD 2>/dev/null || echo '+dirty')"
 "$py" "$repo/bench/product_bench.py" run --hours "$hours" --fs "$fs" --rounds "$rounds" --runs "$runs" \
     --csv "$csv" --npy "$rec" --peer "$peer" --exe "$exe" --json "$out/product-$stamp.json" \

@@ -1,6 +1,7 @@
 //! Parse-only timing of one capture file, in process: what `vibrolab analyze` and an
 //! upload spend in the parser, without the process start, the analysis or the store.
-//! `bench/run_product_bench.sh` compares it with pandas `read_csv` of the same file.
+//! (`bench/run_product_bench.sh` times `vibrolab parse FILE --json` beside pandas
+//! `read_csv` instead: the product path, with no second optimised build.)
 //!
 //! The file is read into memory once (timed apart); then one warm-up parse is
 //! discarded and `--runs` parses with [`server::ingest::parse::parse_bytes`] (format

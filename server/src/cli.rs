@@ -23,6 +23,9 @@ pub enum Command {
     Openapi,
     /// Exposure assessment of a capture file, offline (no server).
     Analyze(AnalyzeArgs),
+    /// What the parser makes of a capture file (format, rate, segments, every rejected
+    /// line), offline, without analysing it: the upload's summary before uploading.
+    Parse(ParseArgs),
     /// Solve a model file (the body of POST /api/v1/models/solve), offline.
     Modal {
         /// The model JSON: `{"mass", "stiffness", "damping"?}` or `{"template", "parameters"}`.
@@ -163,6 +166,22 @@ pub struct AnalyzeArgs {
     #[arg(long, default_value_t = 0.0)]
     pub exclude_start_s: f64,
     /// Print the exposure document as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Options of `vibrolab parse`.
+#[derive(Debug, clap::Args)]
+pub struct ParseArgs {
+    /// The capture: a Serial Monitor log, a sketch's output, or a CSV with a unit-suffixed header.
+    pub file: PathBuf,
+    /// auto, adafruit_sensortest, sparkfun_example, i2cdevlib_raw, tutorial_xa_ya_za, serial_plotter or csv.
+    #[arg(long, default_value = "auto")]
+    pub format: String,
+    /// Sample rate (Hz) for captures without timestamps.
+    #[arg(long)]
+    pub sample_rate: Option<f64>,
+    /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
 }

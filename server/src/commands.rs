@@ -23,6 +23,7 @@ pub async fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Analyze(args) => analyze(&args),
+        Command::Parse(args) => parse(&args),
         Command::Modal { file, json } => modal(&file, json),
         Command::Simulate(args) => crate::simulate::run(&args),
         Command::Gateway(args) => crate::gateway::run(args).await,
@@ -172,31 +173,120 @@ fn parse_choice<T: serde::de::DeserializeOwned>(
         .map_err(|_| anyhow::anyhow!("--{flag}: must be {accepted}, not {value:?}"))
 }
 
+/// Reads and parses a capture file, on every core the process may use.
+fn parse_file(
+    file: &std::path::Path,
+    format: crate::ingest::parse::FormatChoice,
+    nominal_rate: Option<analysis::units::SampleRate>,
+) -> anyhow::Result<crate::ingest::parse::ParsedCapture> {
+    use crate::ingest::parse::{ParseOptions, parse_bytes};
+    let bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
+    Ok(parse_bytes(
+        &bytes,
+        ParseOptions {
+            format,
+            nominal_rate,
+            ..Default::default()
+        },
+    ))
+}
+
+fn sample_rate_arg(hz: Option<f64>) -> anyhow::Result<Option<analysis::units::SampleRate>> {
+    hz.map(|hz| {
+        analysis::units::SampleRate::new(hz).map_err(|e| anyhow::anyhow!("--sample-rate: {e}"))
+    })
+    .transpose()
+}
+
+/// `vibrolab parse --json`: what the capture parsed to, without its samples.
+#[derive(serde::Serialize)]
+struct ParseDocument<'a> {
+    #[serde(flatten)]
+    capture: CaptureSummary<'a>,
+    sample_rate_hz: Option<f64>,
+    jitter_s: Option<f64>,
+    duration_s: f64,
+    segments: &'a [crate::ingest::parse::Segment],
+    duplicates: crate::ingest::parse::Duplicates,
+    quantum_m_s2: f64,
+    off_grid_values: u64,
+    decimal_separator: crate::ingest::parse::DecimalSeparator,
+    field_separator: Option<crate::ingest::parse::FieldSeparator>,
+}
+
+/// `vibrolab parse`: parse a capture and print what it holds.
+fn parse(args: &crate::cli::ParseArgs) -> anyhow::Result<ExitCode> {
+    let format = parse_choice("format", &args.format, "auto or a known format")?;
+    let capture = parse_file(&args.file, format, sample_rate_arg(args.sample_rate)?)?;
+    let listed = capture.rejected.len().min(ANALYZE_LISTED_REJECTIONS);
+    let summary = CaptureSummary {
+        file: args.file.display().to_string(),
+        format: capture.format,
+        lines: capture.lines,
+        accepted: capture.accepted,
+        rejected_count: capture.rejected_count,
+        rejected_by_reason: capture.rejected_by_reason.clone(),
+        rejected: &capture.rejected[..listed],
+        skipped_count: capture.skipped_count,
+        time_source: capture.time_source,
+        warnings: &capture.warnings,
+    };
+    if args.json {
+        let doc = ParseDocument {
+            capture: summary,
+            sample_rate_hz: capture.sample_rate_hz,
+            jitter_s: capture.jitter_s,
+            duration_s: capture.duration_s,
+            segments: &capture.segments,
+            duplicates: capture.duplicates,
+            quantum_m_s2: capture.quantum_m_s2,
+            off_grid_values: capture.off_grid_values,
+            decimal_separator: capture.decimal_separator,
+            field_separator: capture.field_separator,
+        };
+        println!("{}", serde_json::to_string_pretty(&doc)?);
+        return Ok(ExitCode::SUCCESS);
+    }
+    println!(
+        "{}: format {}, {} samples of {} lines at {} Hz ({:.3} s in {} segment(s)); {} rejected, {} empty",
+        summary.file,
+        summary.format.map(snake).unwrap_or_else(|| "none".into()),
+        summary.accepted,
+        summary.lines,
+        capture
+            .sample_rate_hz
+            .map_or_else(|| "unknown".into(), |hz| format!("{hz:.3}")),
+        capture.duration_s,
+        capture.segments.len(),
+        summary.rejected_count,
+        summary.skipped_count,
+    );
+    for (reason, count) in &summary.rejected_by_reason {
+        println!(
+            "  rejected: {count} × {} ({})",
+            snake(reason),
+            reason.describe()
+        );
+    }
+    for r in summary.rejected.iter().take(5) {
+        println!("  line {}: {} — {:?}", r.line, snake(r.reason), r.text);
+    }
+    for w in summary.warnings {
+        println!("  warning {}: {}", snake(w.code), w.message);
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 /// `vibrolab analyze`: parse a capture, assess exposure, print the document.
 fn analyze(args: &crate::cli::AnalyzeArgs) -> anyhow::Result<ExitCode> {
-    use crate::ingest::parse::{FormatChoice, ParseOptions, Parser};
+    use crate::ingest::parse::FormatChoice;
     let format: FormatChoice = parse_choice("format", &args.format, "auto or a known format")?;
     let kind: analysis::exposure::ExposureKind =
         parse_choice("kind", &args.kind, "hand-arm or whole-body")?;
     let running_rms: analysis::exposure::RunningRms =
         parse_choice("running-rms", &args.running_rms, "linear or exponential")?;
-    let nominal_rate = match args.sample_rate {
-        Some(hz) => Some(
-            analysis::units::SampleRate::new(hz)
-                .map_err(|e| anyhow::anyhow!("--sample-rate: {e}"))?,
-        ),
-        None => None,
-    };
-    let bytes =
-        std::fs::read(&args.file).with_context(|| format!("reading {}", args.file.display()))?;
-    let mut parser = Parser::new(ParseOptions {
-        format,
-        nominal_rate,
-        ..Default::default()
-    });
-    parser.feed(&bytes);
-    drop(bytes);
-    let mut capture = parser.finish();
+    let nominal_rate = sample_rate_arg(args.sample_rate)?;
+    let mut capture = parse_file(&args.file, format, nominal_rate)?;
     if capture.accepted == 0 {
         anyhow::bail!(
             "{}: no samples recognised ({} lines rejected)",

@@ -732,6 +732,9 @@ impl Parser {
             return self.feed(&bytes[head..]);
         }
         let body = &bytes[head..body_end];
+        // As many rows again as the head's lines per byte promise: no regrowth.
+        let rows = (body.len() as f64 * self.splitter.lines() as f64 / head.max(1) as f64) as usize;
+        self.reserve(rows + rows / 16);
         let mut blocks = Vec::new();
         let mut start = 0;
         while start < body.len() {
@@ -771,6 +774,18 @@ impl Parser {
             }
         });
         self.feed(&bytes[body_end..]);
+    }
+
+    /// Room for `additional` more samples.
+    fn reserve(&mut self, additional: usize) {
+        let s = &mut self.samples;
+        for column in [&mut s.x_m_s2, &mut s.y_m_s2, &mut s.z_m_s2] {
+            column.reserve(additional);
+        }
+        s.line.reserve(additional);
+        if self.clock.is_some() {
+            self.device_s.reserve(additional);
+        }
     }
 
     fn handle_read_ahead(&mut self, line: ReadAhead<'_>, stale: bool) {

@@ -112,8 +112,9 @@ fn parse_prefix(
         Some(magnitude) if sign_len == 1 && text[0] == b'-' => -magnitude,
         Some(magnitude) => magnitude,
         None => match scan.mark {
-            Some(DecimalSeparator::Comma) => convert_with_point(number, sign_len + scan.mark_at)
-                .ok_or(NumberError::Invalid)?,
+            Some(DecimalSeparator::Comma) => {
+                convert_with_point(number, sign_len + scan.mark_at).ok_or(NumberError::Invalid)?
+            }
             _ => fast_float2::parse::<f64, _>(number).map_err(|_| NumberError::Invalid)?,
         },
     };
@@ -230,13 +231,8 @@ impl Scan {
 /// spans, or `None` if no number starts there (no mantissa digit, or an exponent
 /// mark without digits).
 fn scan(body: &[u8], decimal: Option<DecimalSeparator>) -> Option<(Scan, usize)> {
-    let digits_from = |at: usize| {
-        body[at..]
-            .iter()
-            .position(|b| !b.is_ascii_digit())
-            .map_or(body.len(), |end| at + end)
-    };
-    let integer_end = digits_from(0);
+    let mut mantissa = 0u64;
+    let integer_end = digit_run(body, 0, &mut mantissa);
     let mut scan = Scan {
         significant: 0,
         trailing_zeros: 0,
@@ -261,35 +257,41 @@ fn scan(body: &[u8], decimal: Option<DecimalSeparator>) -> Option<(Scan, usize)>
         if decimal.is_none_or(|allowed| allowed == mark) {
             scan.mark = Some(mark);
             scan.mark_at = integer_end;
-            end = digits_from(integer_end + 1);
+            end = digit_run(body, integer_end + 1, &mut mantissa);
             fraction = integer_end + 1..end;
         }
     }
-    if integer_end == 0 && fraction.is_empty() {
+    let (integer, fraction) = (&body[..integer_end], &body[fraction]);
+    let total = integer.len() + fraction.len();
+    if total == 0 {
         return None;
     }
-    let digits = body[..integer_end].iter().chain(&body[fraction.clone()]);
-    for &d in digits {
-        let d = d - b'0';
-        if d == 0 {
-            if scan.significant > 0 {
-                scan.trailing_zeros += 1;
-            }
-        } else {
-            scan.significant += scan.trailing_zeros + 1;
-            scan.trailing_zeros = 0;
-        }
-        if scan.mantissa_digits > 0 || d != 0 {
-            scan.mantissa_digits += 1;
-            scan.mantissa = scan.mantissa.wrapping_mul(10).wrapping_add(u64::from(d));
-        }
+    // Zeros before the first and after the last non-zero digit of integer ++ fraction.
+    let zeros = |digits: &[u8]| digits.iter().take_while(|&&d| d == b'0').count();
+    let zeros_back = |digits: &[u8]| digits.iter().rev().take_while(|&&d| d == b'0').count();
+    let leading = match zeros(integer) {
+        n if n == integer.len() => n + zeros(fraction),
+        n => n,
+    };
+    if leading < total {
+        let trailing = match zeros_back(fraction) {
+            n if n == fraction.len() => n + zeros_back(integer),
+            n => n,
+        };
+        scan.trailing_zeros = trailing as i64;
+        scan.significant = (total - leading - trailing) as i64;
     }
+    scan.mantissa_digits = (total - leading) as u32;
+    scan.mantissa = mantissa;
     let mut exponent: i64 = 0;
     if let Some(b'e' | b'E') = body.get(end) {
         let signed = matches!(body.get(end + 1), Some(b'-' | b'+'));
         let digits_start = end + 1 + usize::from(signed);
-        let digits_end = digits_from(digits_start.min(body.len()));
-        if digits_end <= digits_start {
+        let digits_end = body[digits_start..]
+            .iter()
+            .position(|b| !b.is_ascii_digit())
+            .map_or(body.len(), |n| digits_start + n);
+        if digits_end == digits_start {
             return None;
         }
         scan.exponent_printed = true;
@@ -305,6 +307,40 @@ fn scan(body: &[u8], decimal: Option<DecimalSeparator>) -> Option<(Scan, usize)>
     scan.decimals = fraction.len() as i64 - exponent;
     scan.exponent10 = -scan.decimals;
     Some((scan, end))
+}
+
+/// Reads the run of decimal digits of `bytes` from `at` into `mantissa` (times ten per
+/// digit, wrapping: exact while at most 19 digits follow the first non-zero one) and
+/// returns where the run ends. Eight digits at a time where eight follow, as
+/// fast-float2 and simdjson read them.
+fn digit_run(bytes: &[u8], at: usize, mantissa: &mut u64) -> usize {
+    let mut i = at;
+    while let Some(eight) = bytes.get(i..i + 8) {
+        let mut word = [0u8; 8];
+        word.copy_from_slice(eight);
+        let v = u64::from_le_bytes(word);
+        // Every byte in 0x30..=0x39: neither adding 0x46 nor subtracting 0x30 sets its top bit.
+        if (v.wrapping_add(0x4646_4646_4646_4646) | v.wrapping_sub(0x3030_3030_3030_3030))
+            & 0x8080_8080_8080_8080
+            != 0
+        {
+            break;
+        }
+        let v = v - 0x3030_3030_3030_3030;
+        let v = v * 10 + (v >> 8);
+        let high = (v & 0x0000_00FF_0000_00FF).wrapping_mul(100 + (1_000_000 << 32));
+        let low = ((v >> 16) & 0x0000_00FF_0000_00FF).wrapping_mul(1 + (10_000 << 32));
+        let v = u64::from((high.wrapping_add(low) >> 32) as u32);
+        *mantissa = mantissa.wrapping_mul(100_000_000).wrapping_add(v);
+        i += 8;
+    }
+    while let Some(&b) = bytes.get(i)
+        && b.is_ascii_digit()
+    {
+        *mantissa = mantissa.wrapping_mul(10).wrapping_add(u64::from(b - b'0'));
+        i += 1;
+    }
+    i
 }
 
 /// Converts `text` with the decimal comma at `comma_at` replaced by a point.
