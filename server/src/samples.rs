@@ -2,7 +2,7 @@
 //! to the database, windows (optionally decimated for plots) out.
 
 use crate::db::{self, Db, ingest_writer::IngestWriter, samples::StoredChunk};
-use crate::store::{self, SampleBlock, codec};
+use crate::store::{self, ContentDigest, SampleBlock, codec};
 
 impl From<crate::ingest::parse::Samples> for SampleBlock {
     /// The parsed samples as a block, moving the columns (the line numbers are dropped).
@@ -310,18 +310,17 @@ pub fn decimate(block: &SampleBlock, max_points: usize) -> Result<SampleBlock, a
     Ok(out)
 }
 
-/// A hash of a stream's stored chunks (all of them, in order) and the calibration applied
-/// to them: what an analysis was computed from.
+/// The identity of what an analysis was computed from: the stream's content digest
+/// (its chunks, in order: `store::digest`) and the calibration applied to them.
 pub fn input_hash(
-    chunks: &[StoredChunk],
+    content: &ContentDigest,
     calibration: Option<&crate::domain::Calibration>,
 ) -> String {
     use sha2::{Digest, Sha256};
     let mut hasher = Sha256::new();
-    for c in chunks {
-        hasher.update(c.seq.to_le_bytes());
-        hasher.update(&c.payload);
-    }
+    hasher.update(b"chunks");
+    hasher.update(content.hex());
+    hasher.update(content.chunks().to_le_bytes());
     if let Some(c) = calibration {
         hasher.update(b"calibration");
         for v in c.offset_m_s2.iter().chain(&c.gain) {

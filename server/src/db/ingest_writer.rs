@@ -148,7 +148,11 @@ async fn commit(pool: &SqlitePool, group: &[Job]) -> Result<Vec<bool>, sqlx::Err
         .rows_affected()
             == 1;
         if inserted {
+            let mut digest = super::samples::stored_digest!(tx, job.stream_id);
             for c in &job.chunks {
+                if let Some(digest) = &mut digest {
+                    digest.push(&c.payload);
+                }
                 // Numbered after the stream's last chunk in the same statement: one round trip.
                 sqlx::query(
                     "insert into sample_chunks (stream_id, seq, t_start_s, t_end_s, sample_count, codec_version, payload) \
@@ -163,6 +167,7 @@ async fn commit(pool: &SqlitePool, group: &[Job]) -> Result<Vec<bool>, sqlx::Err
                 .execute(&mut *tx)
                 .await?;
             }
+            super::samples::save_digest!(tx, job.stream_id, &digest);
         }
         stored.push(inserted);
     }

@@ -38,6 +38,23 @@ pub async fn chunks(
     .await)
 }
 
+/// The first `count` chunks of a stream (`seq < count`), in order: the chunks a content
+/// digest covers, whatever was appended since.
+pub async fn first_chunks(
+    db: &Db,
+    stream_id: i64,
+    count: i64,
+) -> Result<Vec<StoredChunk>, sqlx::Error> {
+    on_pool!(db, pool => sqlx::query_as::<_, StoredChunk>(
+        "select seq, t_start_s, t_end_s, sample_count, codec_version, payload from sample_chunks \
+         where stream_id = $1 and seq < $2 order by seq",
+    )
+    .bind(stream_id)
+    .bind(count)
+    .fetch_all(pool)
+    .await)
+}
+
 /// The next free chunk sequence number of a stream.
 pub async fn next_seq(db: &Db, stream_id: i64) -> Result<i64, sqlx::Error> {
     on_pool!(db, pool => sqlx::query_scalar::<_, i64>(
@@ -91,14 +108,56 @@ macro_rules! insert_chunk {
     }};
 }
 
+/// The stream's content digest (`store::digest`) inside the open transaction `tx`:
+/// `None` for a stream stored before the digest existed (computed from its chunks
+/// when first needed, `streams::content_or_compute`).
+macro_rules! stored_digest {
+    ($tx:ident, $stream_id:expr) => {{
+        let stored: Option<(Option<String>, Option<i64>)> =
+            sqlx::query_as("select content_digest, content_chunks from streams where id = $1")
+                .bind($stream_id)
+                .fetch_optional(&mut *$tx)
+                .await?;
+        match stored {
+            Some((Some(hex), Some(chunks))) => {
+                $crate::store::ContentDigest::from_stored(&hex, chunks)
+            }
+            _ => None,
+        }
+    }};
+}
+pub(crate) use stored_digest;
+
+/// Stores the stream's advanced content digest inside the open transaction `tx`.
+macro_rules! save_digest {
+    ($tx:ident, $stream_id:expr, $digest:expr) => {
+        if let Some(digest) = $digest {
+            sqlx::query(
+                "update streams set content_digest = $2, content_chunks = $3 where id = $1",
+            )
+            .bind($stream_id)
+            .bind(digest.hex())
+            .bind(digest.chunks())
+            .execute(&mut *$tx)
+            .await?;
+        }
+    };
+}
+pub(crate) use save_digest;
+
 /// Inserts `chunks` after the stream's last chunk, inside the open transaction `tx`;
 /// evaluates to the sequence number of the first.
 macro_rules! insert_chunks {
     ($tx:ident, $stream_id:expr, $chunks:expr) => {{
         let first: i64 = first_free_seq!($tx, $stream_id);
+        let mut digest = stored_digest!($tx, $stream_id);
         for (i, c) in $chunks.iter().enumerate() {
             insert_chunk!($tx, $stream_id, first + i as i64, c);
+            if let Some(digest) = &mut digest {
+                digest.push(&c.payload);
+            }
         }
+        save_digest!($tx, $stream_id, &digest);
         first
     }};
 }
@@ -123,10 +182,15 @@ pub async fn append_each(
     let stored = crate::in_transaction!(db, tx => {
         let first: i64 = first_free_seq!(tx, stream_id);
         let mut count = 0usize;
+        let mut digest = stored_digest!(tx, stream_id);
         while let Some(chunk) = next().map_err(sqlx::Error::Io)? {
             insert_chunk!(tx, stream_id, first + count as i64, &chunk);
+            if let Some(digest) = &mut digest {
+                digest.push(&chunk.payload);
+            }
             count += 1;
         }
+        save_digest!(tx, stream_id, &digest);
         count
     });
     Ok(stored)

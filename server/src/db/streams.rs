@@ -7,6 +7,7 @@ use utoipa::ToSchema;
 use super::{Db, now};
 use crate::domain::Calibration;
 use crate::on_pool;
+use crate::store::ContentDigest;
 
 /// A stream of three-axis samples from one placement in a session.
 #[derive(Debug, Clone, Serialize, ToSchema, sqlx::FromRow)]
@@ -73,8 +74,8 @@ macro_rules! select_streams {
 /// Creates a stream in a session.
 pub async fn create(db: &Db, session_id: i64, f: &StreamFields) -> Result<Stream, sqlx::Error> {
     let id = on_pool!(db, pool => sqlx::query_scalar::<_, i64>(
-        "insert into streams (session_id, placement, sensor_id, sample_rate_hz, axis_orientation, created_at, calibration) \
-         values ($1, $2, $3, $4, $5, $6, $7) returning id",
+        "insert into streams (session_id, placement, sensor_id, sample_rate_hz, axis_orientation, created_at, calibration, \
+         content_digest, content_chunks) values ($1, $2, $3, $4, $5, $6, $7, $8, 0) returning id",
     )
     .bind(session_id)
     .bind(&f.placement)
@@ -83,9 +84,43 @@ pub async fn create(db: &Db, session_id: i64, f: &StreamFields) -> Result<Stream
     .bind(&f.axis_orientation)
     .bind(now())
     .bind(f.calibration.as_ref().map(sqlx::types::Json))
+    .bind(crate::store::ContentDigest::empty().hex())
     .fetch_one(pool)
     .await)?;
     get(db, id).await?.ok_or(sqlx::Error::RowNotFound)
+}
+
+/// The digest of the stream's stored chunks (`store::digest`), read from the stream row;
+/// for a stream stored before the digest existed, computed once from its chunks and
+/// recorded (unless chunks were appended meanwhile). Returns the chunks it read then.
+pub async fn content(
+    db: &Db,
+    id: i64,
+) -> Result<(ContentDigest, Option<Vec<super::samples::StoredChunk>>), sqlx::Error> {
+    let stored: Option<(Option<String>, Option<i64>)> = on_pool!(db, pool => sqlx::query_as(
+        "select content_digest, content_chunks from streams where id = $1",
+    )
+    .bind(id)
+    .fetch_optional(pool)
+    .await)?;
+    if let Some((Some(hex), Some(chunks))) = stored
+        && let Some(digest) = ContentDigest::from_stored(&hex, chunks)
+    {
+        return Ok((digest, None));
+    }
+    let chunks = super::samples::chunks(db, id, None, None).await?;
+    let digest = ContentDigest::of(chunks.iter().map(|c| c.payload.as_slice()));
+    on_pool!(db, pool => sqlx::query(
+        "update streams set content_digest = $2, content_chunks = $3 where id = $1 and content_digest is null \
+         and (select count(*) from sample_chunks where stream_id = $1) = $3",
+    )
+    .bind(id)
+    .bind(digest.hex())
+    .bind(digest.chunks())
+    .execute(pool)
+    .await
+    .map(|_| ()))?;
+    Ok((digest, Some(chunks)))
 }
 
 /// A stream by id.

@@ -25,6 +25,7 @@ use crate::db::{self, analyses::AnalysisKey, samples::StoredChunk, streams::Stre
 use crate::domain::Calibration;
 use crate::samples;
 use crate::state::AppState;
+use crate::store::ContentDigest;
 use crate::telemetry::Metrics;
 
 /// Routes of this module.
@@ -37,37 +38,59 @@ pub fn router() -> OpenApiRouter<AppState> {
         .routes(routes!(daily_exposure))
 }
 
-/// A stream's stored samples as the analyses read them: its chunks, read from the
-/// database once per request however many analyses use them, its calibration
-/// snapshot, and their hash (the key under which results are stored).
+/// A stream's stored samples as the analyses read them: their identity (the content
+/// digest kept at ingest and the calibration snapshot, hashed into the key under which
+/// results are stored) and, once a result must be computed, the chunks it covers, read
+/// from the database once per request however many analyses use them.
 #[derive(Clone)]
 pub(crate) struct StreamSamples {
-    chunks: Arc<Vec<StoredChunk>>,
+    stream_id: i64,
+    content: ContentDigest,
+    chunks: Option<Arc<Vec<StoredChunk>>>,
     calibration: Option<Calibration>,
     pub(crate) input_hash: String,
 }
 
 impl StreamSamples {
-    /// Reads the stream's chunks and hashes them with its calibration.
+    /// The stream's identity for the cache: its content digest (kept at ingest, one row
+    /// read) and calibration. The chunks are read by [`StreamSamples::fetch`], on a miss.
     pub(crate) async fn load(state: &AppState, stream: &Stream) -> ApiResult<Self> {
-        let chunks = db::samples::chunks(&state.db, stream.id, None, None).await?;
+        let (content, chunks) = db::streams::content(&state.db, stream.id).await?;
         let calibration = stream.calibration.as_ref().map(|j| j.0.clone());
-        let input_hash = samples::input_hash(&chunks, calibration.as_ref());
+        let input_hash = samples::input_hash(&content, calibration.as_ref());
         Ok(Self {
-            chunks: Arc::new(chunks),
+            stream_id: stream.id,
+            content,
+            chunks: chunks.map(Arc::new),
             calibration,
             input_hash,
         })
     }
 
+    /// Reads the chunks the identity covers (no more: those appended since belong to
+    /// the next identity), unless they were read already.
+    pub(crate) async fn fetch(&mut self, state: &AppState) -> ApiResult<()> {
+        if self.chunks.is_none() {
+            let chunks =
+                db::samples::first_chunks(&state.db, self.stream_id, self.content.chunks()).await?;
+            self.chunks = Some(Arc::new(chunks));
+        }
+        Ok(())
+    }
+
     /// The samples decoded, segmented, checked for clipping against `range_m_s2`
-    /// (raw values) and calibrated: CPU work, for the CPU pool.
+    /// (raw values) and calibrated: CPU work, for the CPU pool, after
+    /// [`StreamSamples::fetch`].
     pub(crate) fn measurement(
         &self,
         nominal_hz: f64,
         range_m_s2: Option<f64>,
     ) -> ApiResult<Measurement> {
-        let block = samples::decode(&self.chunks).map_err(sample_error)?;
+        let chunks = self
+            .chunks
+            .as_ref()
+            .ok_or_else(|| ApiError::internal("stream samples used before they were fetched"))?;
+        let block = samples::decode(chunks).map_err(sample_error)?;
         Measurement::new(
             block,
             self.calibration.as_ref(),
@@ -109,7 +132,8 @@ where
             "the stream holds no samples yet",
         ));
     }
-    let samples = samples.clone();
+    let mut samples = samples.clone();
+    samples.fetch(state).await?;
     let nominal = stream.sample_rate_hz;
     let result = state
         .run_cpu(move || {
@@ -369,10 +393,12 @@ async fn session_transmissibility(
             "must be between 16 and 1048576",
         ));
     }
-    let (input_samples, output_samples) = (
+    let (mut input_samples, mut output_samples) = (
         StreamSamples::load(&state, &input).await?,
         StreamSamples::load(&state, &output).await?,
     );
+    input_samples.fetch(&state).await?;
+    output_samples.fetch(&state).await?;
     let (input_rate, output_rate) = (input.sample_rate_hz, output.sample_rate_hz);
     let result = state
         .run_cpu(move || -> ApiResult<Value> {

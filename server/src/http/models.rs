@@ -217,8 +217,8 @@ async fn compare_model(
     };
     // Stored like the other analyses (keyed by the request and the samples' hashes), so
     // the session's report can show the latest comparison and recompute it.
-    let out_samples = StreamSamples::load(&state, &output).await?;
-    let in_samples = match &input {
+    let mut out_samples = StreamSamples::load(&state, &output).await?;
+    let mut in_samples = match &input {
         Some(s) => Some(StreamSamples::load(&state, s).await?),
         None => None,
     };
@@ -246,6 +246,10 @@ async fn compare_model(
     };
     if let Some(stored) = db::analyses::find(&state.db, &key.cache_key()).await? {
         return Ok(Json(stored));
+    }
+    out_samples.fetch(&state).await?;
+    if let Some(samples) = &mut in_samples {
+        samples.fetch(&state).await?;
     }
     let (out_rate, in_rate) = (
         output.sample_rate_hz,

@@ -205,7 +205,7 @@ async fn stream_inputs(
         None => None,
     };
     // The chunks are read once, for the three stored analyses and the charts.
-    let samples = StreamSamples::load(state, &stream).await?;
+    let mut samples = StreamSamples::load(state, &stream).await?;
     let choices = crate::analyses::ExposureChoices {
         running_rms: running,
         ..Default::default()
@@ -241,6 +241,7 @@ async fn stream_inputs(
         Err(_) => (None, None),
     };
     let input_hash = samples.input_hash.clone();
+    samples.fetch(state).await?;
     let nominal_rate_hz = stream.sample_rate_hz;
     let for_charts = exposure.clone();
     // Decoding and the chart series are CPU work: off the async runtime.

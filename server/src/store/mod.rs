@@ -4,8 +4,10 @@
 //! so a window query decodes only the chunks it overlaps.
 
 pub mod codec;
+pub mod digest;
 
 pub use codec::{
     ChunkHeader, CodecError, ColumnEncoding, EncodedChunk, PredictorKind, SampleBlock,
     TimeEncoding, decode_chunk, decode_window, encode_chunk, encode_chunks, read_header,
 };
+pub use digest::ContentDigest;

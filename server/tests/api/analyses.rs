@@ -111,6 +111,89 @@ async fn analyses_of_a_drill_session(app: TestApp) {
         "other parameters, another computation"
     );
 
+    // The cache key is the content digest kept at ingest: it names exactly the stored
+    // chunks, and finding a stored result reads none of them.
+    let digest_of_chunks = |chunks: Vec<server::db::samples::StoredChunk>| {
+        server::store::ContentDigest::of(chunks.iter().map(|c| c.payload.as_slice()))
+    };
+    let chunks = server::db::samples::chunks(&app.db, elbow, None, None)
+        .await
+        .unwrap();
+    let (kept, read) = server::db::streams::content(&app.db, elbow).await.unwrap();
+    assert!(
+        read.is_none(),
+        "the digest was kept at ingest: no chunk read"
+    );
+    assert_eq!(kept, digest_of_chunks(chunks));
+    // A stream stored before the digest existed gets it from its chunks, the same one:
+    // its stored results are still found.
+    let forget = "update streams set content_digest = null, content_chunks = null where id = $1";
+    match &app.db {
+        server::db::Db::Sqlite(pool) => sqlx::query(forget)
+            .bind(elbow)
+            .execute(pool)
+            .await
+            .map(|_| ()),
+        server::db::Db::Postgres(pool) => sqlx::query(forget)
+            .bind(elbow)
+            .execute(pool)
+            .await
+            .map(|_| ()),
+    }
+    .unwrap();
+    let (_, legacy) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/streams/{elbow}/exposure?kind=hand-arm&exposure_hours=2"),
+            None,
+        )
+        .await;
+    assert_eq!(legacy, doc);
+    assert_eq!(
+        metric(&app, "vibrolab_analyses_computed_total").await,
+        before + 1,
+        "the digest computed from the chunks finds the stored result"
+    );
+    let (recorded, read) = server::db::streams::content(&app.db, elbow).await.unwrap();
+    assert!(read.is_none(), "recorded on first use");
+    assert_eq!(recorded, kept);
+    // More samples: another identity, another computation, on every sample.
+    let mut more = server::scenario::simulate(
+        server::scenario::Scenario::DrillEmpty,
+        server::scenario::Placement::Elbow,
+        1000.0,
+        2.0,
+        7,
+    )
+    .unwrap();
+    for t in &mut more.t_s {
+        *t += 20.0;
+    }
+    server::samples::append(&app.db, elbow, &more, server::scenario::ADXL345_LSB_M_S2)
+        .await
+        .unwrap();
+    let (_, grown) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/streams/{elbow}/exposure?kind=hand-arm&exposure_hours=2"),
+            None,
+        )
+        .await;
+    assert_eq!(grown["samples"], 22_000, "{grown}");
+    assert_eq!(
+        metric(&app, "vibrolab_analyses_computed_total").await,
+        before + 2,
+        "appended samples are a new input"
+    );
+    let chunks = server::db::samples::chunks(&app.db, elbow, None, None)
+        .await
+        .unwrap();
+    let (advanced, _) = server::db::streams::content(&app.db, elbow).await.unwrap();
+    assert_eq!(advanced, digest_of_chunks(chunks));
+    assert!(advanced.chunks() > kept.chunks());
+
     let (s, spectrum) = app
         .call(
             Some(&admin),
