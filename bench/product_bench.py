@@ -261,10 +261,11 @@ class Server:
                     len(summary.get("rejected", []))), format=summary.get("format"),
                     sample_rate_hz=summary.get("sample_rate_hz"), **rss.report())
 
-    def exposure(self, stream_id):
+    def exposure(self, stream_id, exposure_hours):
         with RssSampler(self.pid) as rss:
             t0 = time.perf_counter()
-            _, _, doc = self.request("GET", "/streams/%d/exposure" % stream_id, query={"kind": "hand-arm"})
+            _, _, doc = self.request("GET", "/streams/%d/exposure" % stream_id,
+                                     query={"kind": "hand-arm", "exposure_hours": exposure_hours})
             dt = time.perf_counter() - t0
         return dict(seconds=dt, a_hv_m_s2=doc.get("a_hv_m_s2"), **rss.report())
 
@@ -375,9 +376,13 @@ def run(args):
 
         try:
             ids = [srv.new_stream(args.fs, "r%d s%d" % (r, i)) for i in range(args.runs + skip)]
+            # The streams hold the same samples, and stored results are found by content
+            # (the stream's content digest), not by stream: each stream is asked with its
+            # own exposure time, so that every first call computes (the same work).
+            hours = [8.0 - 0.25 * k for k in range(len(ids))]
             if timed("upload", [lambda i=i: srv.upload(i, args.csv) for i in ids]):
-                if timed("exposure_first", [lambda i=i: srv.exposure(i) for i in ids]):
-                    timed("exposure_cached", [lambda i=i: srv.exposure(i) for i in ids])
+                if timed("exposure_first", [lambda i=i, h=h: srv.exposure(i, h) for i, h in zip(ids, hours)]):
+                    timed("exposure_cached", [lambda i=i, h=h: srv.exposure(i, h) for i, h in zip(ids, hours)])
         finally:
             out["server_vm_hwm_mib"] = srv.close()["vm_hwm_mib"]
             if any("error" in v for v in out.values() if isinstance(v, dict)):
