@@ -89,10 +89,10 @@ mod tests {
         assert_eq!(stored, advanced);
         assert_ne!(
             ContentDigest::of([payloads[1], payloads[0]]).hex(),
-            ContentDigest::of(&payloads[..2]).hex()
+            ContentDigest::of(payloads[..2].iter().copied()).hex()
         );
         assert_ne!(
-            ContentDigest::of(&payloads[..2]),
+            ContentDigest::of(payloads[..2].iter().copied()),
             advanced,
             "one more chunk, another digest"
         );
