@@ -164,6 +164,39 @@ struct CaptureSummary<'a> {
     warnings: &'a [crate::ingest::parse::Warning],
 }
 
+impl<'a> CaptureSummary<'a> {
+    /// Prints the rejected lines per reason, then the first five.
+    fn print_rejections(&self) {
+        for (reason, count) in &self.rejected_by_reason {
+            println!(
+                "  rejected: {count} × {} ({})",
+                snake(reason),
+                reason.describe()
+            );
+        }
+        for r in self.rejected.iter().take(5) {
+            println!("  line {}: {} — {:?}", r.line, snake(r.reason), r.text);
+        }
+    }
+
+    /// The summary of `capture`, read from `file`, with its first rejected lines.
+    fn of(file: &std::path::Path, capture: &'a crate::ingest::parse::ParsedCapture) -> Self {
+        let listed = capture.rejected.len().min(ANALYZE_LISTED_REJECTIONS);
+        Self {
+            file: file.display().to_string(),
+            format: capture.format,
+            lines: capture.lines,
+            accepted: capture.accepted,
+            rejected_count: capture.rejected_count,
+            rejected_by_reason: capture.rejected_by_reason.clone(),
+            rejected: &capture.rejected[..listed],
+            skipped_count: capture.skipped_count,
+            time_source: capture.time_source,
+            warnings: &capture.warnings,
+        }
+    }
+}
+
 fn parse_choice<T: serde::de::DeserializeOwned>(
     flag: &str,
     value: &str,
@@ -218,19 +251,7 @@ struct ParseDocument<'a> {
 fn parse(args: &crate::cli::ParseArgs) -> anyhow::Result<ExitCode> {
     let format = parse_choice("format", &args.format, "auto or a known format")?;
     let capture = parse_file(&args.file, format, sample_rate_arg(args.sample_rate)?)?;
-    let listed = capture.rejected.len().min(ANALYZE_LISTED_REJECTIONS);
-    let summary = CaptureSummary {
-        file: args.file.display().to_string(),
-        format: capture.format,
-        lines: capture.lines,
-        accepted: capture.accepted,
-        rejected_count: capture.rejected_count,
-        rejected_by_reason: capture.rejected_by_reason.clone(),
-        rejected: &capture.rejected[..listed],
-        skipped_count: capture.skipped_count,
-        time_source: capture.time_source,
-        warnings: &capture.warnings,
-    };
+    let summary = CaptureSummary::of(&args.file, &capture);
     if args.json {
         let doc = ParseDocument {
             capture: summary,
@@ -261,16 +282,7 @@ fn parse(args: &crate::cli::ParseArgs) -> anyhow::Result<ExitCode> {
         summary.rejected_count,
         summary.skipped_count,
     );
-    for (reason, count) in &summary.rejected_by_reason {
-        println!(
-            "  rejected: {count} × {} ({})",
-            snake(reason),
-            reason.describe()
-        );
-    }
-    for r in summary.rejected.iter().take(5) {
-        println!("  line {}: {} — {:?}", r.line, snake(r.reason), r.text);
-    }
+    summary.print_rejections();
     for w in summary.warnings {
         println!("  warning {}: {}", snake(w.code), w.message);
     }
@@ -316,19 +328,7 @@ fn analyze(args: &crate::cli::AnalyzeArgs) -> anyhow::Result<ExitCode> {
         .map_err(|e| anyhow::anyhow!("--{}: {e}", e.field().replace('_', "-")))?;
     doc.warnings
         .extend(crate::analyses::capture_warnings(&capture));
-    let listed = capture.rejected.len().min(ANALYZE_LISTED_REJECTIONS);
-    let summary = CaptureSummary {
-        file: args.file.display().to_string(),
-        format: capture.format,
-        lines: capture.lines,
-        accepted: capture.accepted,
-        rejected_count: capture.rejected_count,
-        rejected_by_reason: capture.rejected_by_reason.clone(),
-        rejected: &capture.rejected[..listed],
-        skipped_count: capture.skipped_count,
-        time_source: capture.time_source,
-        warnings: &capture.warnings,
-    };
+    let summary = CaptureSummary::of(&args.file, &capture);
     if args.json {
         let out = AnalyzeDocument {
             exposure: &doc,
@@ -353,16 +353,7 @@ fn print_exposure(doc: &analysis::exposure::ExposureAssessment, capture: &Captur
         capture.rejected_count,
         capture.lines,
     );
-    for (reason, count) in &capture.rejected_by_reason {
-        println!(
-            "  rejected: {count} × {} ({})",
-            snake(reason),
-            reason.describe()
-        );
-    }
-    for r in capture.rejected.iter().take(5) {
-        println!("  line {}: {} — {:?}", r.line, snake(r.reason), r.text);
-    }
+    capture.print_rejections();
     println!(
         "{:<5} {:>9} {:>7} {:>12} {:>12} {:>8} {:>10} {:>10}",
         "axis", "weighting", "k", "rms m/s²", "a_w m/s²", "crest", "VDV", "MTVV"

@@ -7,6 +7,20 @@ use serde_json::json;
 use crate::helpers::TestApp;
 use crate::on_both_backends;
 
+/// `GET /streams/{id}/exposure?kind=hand-arm&exposure_hours=2`, answered 200.
+async fn hand_arm_2h(app: &TestApp, token: &str, id: i64) -> serde_json::Value {
+    let (s, doc) = app
+        .call(
+            Some(token),
+            Method::GET,
+            &format!("/api/v1/streams/{id}/exposure?kind=hand-arm&exposure_hours=2"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{doc}");
+    doc
+}
+
 async fn analyses_of_a_drill_session(app: TestApp) {
     let admin = app.admin_token().await;
     let session_id = app.new_session(&admin, "analyses").await;
@@ -39,15 +53,7 @@ async fn analyses_of_a_drill_session(app: TestApp) {
     }
     let (drill, elbow) = (ids[0], ids[1]);
 
-    let (s, doc) = app
-        .call(
-            Some(&admin),
-            Method::GET,
-            &format!("/api/v1/streams/{elbow}/exposure?kind=hand-arm&exposure_hours=2"),
-            None,
-        )
-        .await;
-    assert_eq!(s, StatusCode::OK, "{doc}");
+    let doc = hand_arm_2h(&app, &admin, elbow).await;
     for field in [
         "kind",
         "sample_rate_hz",
@@ -81,14 +87,7 @@ async fn analyses_of_a_drill_session(app: TestApp) {
 
     // Asked again: served from the store, not recomputed.
     let before = metric(&app, "vibrolab_analyses_computed_total").await;
-    let (_, again) = app
-        .call(
-            Some(&admin),
-            Method::GET,
-            &format!("/api/v1/streams/{elbow}/exposure?kind=hand-arm&exposure_hours=2"),
-            None,
-        )
-        .await;
+    let again = hand_arm_2h(&app, &admin, elbow).await;
     assert_eq!(again, doc);
     assert_eq!(
         metric(&app, "vibrolab_analyses_computed_total").await,
@@ -141,14 +140,7 @@ async fn analyses_of_a_drill_session(app: TestApp) {
             .map(|_| ()),
     }
     .unwrap();
-    let (_, legacy) = app
-        .call(
-            Some(&admin),
-            Method::GET,
-            &format!("/api/v1/streams/{elbow}/exposure?kind=hand-arm&exposure_hours=2"),
-            None,
-        )
-        .await;
+    let legacy = hand_arm_2h(&app, &admin, elbow).await;
     assert_eq!(legacy, doc);
     assert_eq!(
         metric(&app, "vibrolab_analyses_computed_total").await,
@@ -173,14 +165,7 @@ async fn analyses_of_a_drill_session(app: TestApp) {
     server::samples::append(&app.db, elbow, &more, server::scenario::ADXL345_LSB_M_S2)
         .await
         .unwrap();
-    let (_, grown) = app
-        .call(
-            Some(&admin),
-            Method::GET,
-            &format!("/api/v1/streams/{elbow}/exposure?kind=hand-arm&exposure_hours=2"),
-            None,
-        )
-        .await;
+    let grown = hand_arm_2h(&app, &admin, elbow).await;
     assert_eq!(grown["samples"], 22_000, "{grown}");
     assert_eq!(
         metric(&app, "vibrolab_analyses_computed_total").await,
