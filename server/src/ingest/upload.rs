@@ -1,10 +1,10 @@
 //! An uploaded capture, parsed and encoded while it arrives.
 //!
 //! The body is cut into batches of [`BATCH_BYTES`]; each batch is parsed on the CPU
-//! pool while the next one is read off the connection. Samples are timed as they are
-//! parsed ([`Parser::take_timed`]) and encoded into chunks written to a
-//! [`ChunkSpool`] file, so the server holds two batches of text and one chunk of
-//! samples, whatever the capture's length. Nothing is stored before the whole capture
+//! pool while the next one is read off the connection, and the samples timed from it
+//! ([`Parser::take_timed`]) are encoded into chunks and written to a [`ChunkSpool`]
+//! file by a second CPU task while the parser goes on with the next batch. The server
+//! holds a few batches of text and their samples, whatever the capture's length. Nothing is stored before the whole capture
 //! has been parsed; the caller then stores the spool in one transaction
 //! ([`crate::samples::append_spooled`]): all of it, or none.
 //!
@@ -24,17 +24,39 @@ use crate::store::SampleBlock;
 pub const BATCH_BYTES: usize = 1 << 20;
 
 /// A capture being uploaded: feed its bytes, then [`CaptureUpload::finish`].
+///
+/// Two stages run on the CPU pool at once: the parser on batch k while the samples
+/// timed from batch k − 1 are encoded and written to the spool. Each stage holds one
+/// task in flight, so order is kept and memory stays bounded.
 pub struct CaptureUpload {
     state: AppState,
-    work: Option<Work>,
-    in_flight: Option<JoinHandle<ApiResult<Work>>>,
+    parse: Stage<(Parser, Option<SampleBlockAt>)>,
+    encode: Stage<Kept>,
     batch: Vec<u8>,
 }
 
-/// The parser and the spool, moved to the CPU pool for each batch.
-struct Work {
-    parser: Parser,
-    kept: Kept,
+/// Timed samples on their value grid, on their way to the spool.
+struct SampleBlockAt {
+    block: SampleBlock,
+    quantum_m_s2: f64,
+}
+
+/// What a stage owns: idle with it, or lent to the task in flight.
+enum Stage<T> {
+    Idle(T),
+    Busy(JoinHandle<ApiResult<T>>),
+    Lost,
+}
+
+impl<T> Stage<T> {
+    /// What the stage owns, once its task (if any) is done.
+    async fn settle(&mut self) -> ApiResult<T> {
+        match std::mem::replace(self, Self::Lost) {
+            Self::Idle(value) => Ok(value),
+            Self::Busy(handle) => handle.await.map_err(ApiError::internal)?,
+            Self::Lost => Err(ApiError::internal("upload: a stage failed before")),
+        }
+    }
 }
 
 /// The samples kept so far: the spool, and the first error writing it.
@@ -72,11 +94,8 @@ impl CaptureUpload {
         };
         Ok(Self {
             state,
-            work: Some(Work {
-                parser,
-                kept: Kept { spool, error: None },
-            }),
-            in_flight: None,
+            parse: Stage::Idle((parser, None)),
+            encode: Stage::Idle(Kept { spool, error: None }),
             batch: Vec::with_capacity(BATCH_BYTES),
         })
     }
@@ -93,26 +112,44 @@ impl CaptureUpload {
         Ok(())
     }
 
-    /// Sends the batch to the CPU pool once the previous one is parsed.
+    /// Sends the batch to the parser once it is done with the previous one, and the
+    /// samples that one timed to the encoder once it is done with its own.
     async fn dispatch(&mut self) -> ApiResult<()> {
-        let work = self.settle().await?;
+        let (mut parser, timed) = self.parse.settle().await?;
+        self.encode_next(timed).await?;
         let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_BYTES));
         let state = self.state.clone();
-        self.in_flight = Some(tokio::spawn(async move {
-            state.run_cpu(move || work.parse(&batch)).await
+        self.parse = Stage::Busy(tokio::spawn(async move {
+            state
+                .run_cpu(move || {
+                    parser.feed(&batch);
+                    let timed = parser.take_timed(SAMPLES_PER_CHUNK).map(|t| SampleBlockAt {
+                        block: SampleBlock::from(t.samples),
+                        quantum_m_s2: t.quantum_m_s2,
+                    });
+                    (parser, timed)
+                })
+                .await
         }));
         Ok(())
     }
 
-    /// The parser and spool, once the batch in flight (if any) is parsed.
-    async fn settle(&mut self) -> ApiResult<Work> {
-        match self.in_flight.take() {
-            Some(handle) => handle.await.map_err(ApiError::internal)?,
-            None => self
-                .work
-                .take()
-                .ok_or_else(|| ApiError::internal("upload: parser lost")),
-        }
+    /// Hands `timed` (if any) to the encoder, once it is done with the previous samples.
+    async fn encode_next(&mut self, timed: Option<SampleBlockAt>) -> ApiResult<()> {
+        let Some(timed) = timed else {
+            return Ok(());
+        };
+        let mut kept = self.encode.settle().await?;
+        let state = self.state.clone();
+        self.encode = Stage::Busy(tokio::spawn(async move {
+            state
+                .run_cpu(move || {
+                    kept.push(&timed.block, timed.quantum_m_s2);
+                    kept
+                })
+                .await
+        }));
+        Ok(())
     }
 
     /// Parses the rest, ends the capture and encodes its last samples.
@@ -124,26 +161,19 @@ impl CaptureUpload {
         if !self.batch.is_empty() {
             self.dispatch().await?;
         }
-        let work = self.settle().await?;
+        let (parser, timed) = self.parse.settle().await?;
+        self.encode_next(timed).await?;
+        let kept = self.encode.settle().await?;
         self.state
-            .run_cpu(move || work.finish())
+            .run_cpu(move || kept.finish(parser))
             .await?
             .map_err(crate::http::samples::sample_error)
     }
 }
 
-impl Work {
-    fn parse(mut self, batch: &[u8]) -> Self {
-        self.parser.feed(batch);
-        if let Some(timed) = self.parser.take_timed(SAMPLES_PER_CHUNK) {
-            self.kept
-                .push(&SampleBlock::from(timed.samples), timed.quantum_m_s2);
-        }
-        self
-    }
-
-    fn finish(self) -> Result<ParsedUpload, SampleError> {
-        let Work { parser, mut kept } = self;
+impl Kept {
+    /// Ends the capture: its last samples join the spool, which is closed.
+    fn finish(mut self, parser: Parser) -> Result<ParsedUpload, SampleError> {
         let mut capture = parser.finish();
         let rest = SampleBlock::from(std::mem::take(&mut capture.samples));
         let timed = rest.t_s.len() == rest.x_m_s2.len()
@@ -152,12 +182,12 @@ impl Work {
                 .iter()
                 .any(|w| w.code == WarningCode::TimeBaseChanged);
         if timed && !rest.is_empty() {
-            kept.push(&rest, capture.quantum_m_s2);
+            self.push(&rest, capture.quantum_m_s2);
         }
-        if let Some(e) = kept.error {
+        if let Some(e) = self.error {
             return Err(e);
         }
-        let mut spool = kept.spool;
+        let mut spool = self.spool;
         if let Some(spool) = &mut spool {
             spool.finish()?;
         }
@@ -167,9 +197,7 @@ impl Work {
             timed,
         })
     }
-}
 
-impl Kept {
     fn push(&mut self, block: &SampleBlock, quantum_m_s2: f64) {
         if let (Some(spool), None) = (&mut self.spool, &self.error)
             && let Err(e) = spool.push(block, quantum_m_s2)

@@ -1269,33 +1269,17 @@ impl Parser {
         };
         if !continues || self.time_base_changed {
             self.time_base_changed = true;
-            let mut resolved = timebase::resolve(
-                &TimeInputs {
-                    device_s: None,
-                    arrival_s: None,
-                    segment_starts: &[],
-                    nominal: None,
-                },
-                0,
-            );
+            let mut resolved = timebase::Resolved::untimed(None);
             resolved.warnings.push(Warning::new(
                 WarningCode::TimeBaseChanged,
                 "the capture changes how its samples are timed part-way (a time column that appears or \
-                 disappears): upload it whole with ?stream=false or split it at the change",
+                 disappears): split the file there and upload each part to a stream of its own",
             ));
             return resolved;
         }
         if let Some(mode) = mode {
             let t_s = self.time_buffered(mode);
-            let mut resolved = timebase::resolve(
-                &TimeInputs {
-                    device_s: None,
-                    arrival_s: None,
-                    segment_starts: &[],
-                    nominal: self.options.nominal_rate,
-                },
-                0,
-            );
+            let mut resolved = timebase::Resolved::untimed(self.options.nominal_rate);
             if let Some(timeline) = &self.timeline {
                 timeline.summarise(&mut resolved);
                 resolved.start_arrival_s = self

@@ -183,6 +183,20 @@ pub(crate) struct Resolved {
     pub warnings: Vec<Warning>,
 }
 
+impl Resolved {
+    /// No sample times yet: the declared rate, if any, and nothing else.
+    pub(crate) fn untimed(nominal: Option<SampleRate>) -> Self {
+        Self {
+            t_s: Vec::new(),
+            source: TimeSource::None,
+            sample_rate_hz: nominal.map(SampleRate::hz),
+            jitter_s: None,
+            start_arrival_s: None,
+            warnings: Vec::new(),
+        }
+    }
+}
+
 fn segment_ranges(starts: &[usize], n: usize) -> Vec<std::ops::Range<usize>> {
     let mut bounds: Vec<usize> = starts.iter().copied().filter(|s| *s < n).collect();
     if bounds.first() != Some(&0) {
@@ -200,14 +214,8 @@ fn segment_ranges(starts: &[usize], n: usize) -> Vec<std::ops::Range<usize>> {
 pub(crate) fn resolve(inputs: &TimeInputs<'_>, n: usize) -> Resolved {
     let segments = segment_ranges(inputs.segment_starts, n);
     let arrivals = inputs.arrival_s.filter(|a| a.len() == n);
-    let mut resolved = Resolved {
-        t_s: Vec::new(),
-        source: TimeSource::None,
-        sample_rate_hz: inputs.nominal.map(SampleRate::hz),
-        jitter_s: None,
-        start_arrival_s: arrivals.and_then(|a| a.first().copied()),
-        warnings: Vec::new(),
-    };
+    let mut resolved = Resolved::untimed(inputs.nominal);
+    resolved.start_arrival_s = arrivals.and_then(|a| a.first().copied());
     if n == 0 {
         return resolved;
     }
