@@ -199,6 +199,33 @@ impl ChunkSpool {
     }
 }
 
+/// Removes the spool files in `dir` left by uploads of server processes that no longer
+/// run (killed mid-upload: a spool is otherwise removed when it is dropped). Files of a
+/// live process, such as another replica sharing the data directory, are kept.
+/// Returns how many were removed.
+pub fn remove_stale_spools(dir: &std::path::Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(pid) = name
+            .to_str()
+            .and_then(|n| n.strip_prefix("upload-"))
+            .and_then(|n| n.split('-').next())
+            .and_then(|pid| pid.parse::<u32>().ok())
+        else {
+            continue;
+        };
+        let alive = std::path::Path::new("/proc").join(pid.to_string()).exists();
+        if !alive && std::fs::remove_file(entry.path()).is_ok() {
+            removed += 1;
+        }
+    }
+    removed
+}
+
 impl Drop for ChunkSpool {
     fn drop(&mut self) {
         let _ = std::fs::remove_file(&self.path);
@@ -387,6 +414,26 @@ pub fn to_csv(block: &SampleBlock) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stale_spools_go_and_live_ones_stay() {
+        let dir = std::env::temp_dir().join(format!("vibrolab-spool-test-{}", std::process::id()));
+        let live = ChunkSpool::create(&dir).unwrap();
+        // No process has pid 4294967295 (Linux pids stay below 2^22).
+        let dead = dir.join("upload-4294967295-0.chunks");
+        std::fs::write(&dead, b"left by a killed server").unwrap();
+        let other = dir.join("notes.txt");
+        std::fs::write(&other, b"not a spool").unwrap();
+        assert_eq!(remove_stale_spools(&dir), 1);
+        assert!(!dead.exists() && other.exists() && live.path.exists());
+        drop(live);
+        assert_eq!(
+            std::fs::read_dir(&dir).unwrap().count(),
+            1,
+            "a dropped spool is removed"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn npy_header_is_aligned_and_data_follows() {

@@ -33,6 +33,13 @@ impl Application {
     /// As [`Application::build`], on an already connected database.
     pub async fn build_with_db(config: Config, db: Db) -> anyhow::Result<Self> {
         ensure_admin(&db, config.admin_password.as_deref()).await?;
+        let stale = crate::samples::remove_stale_spools(&config.data_dir.join("spool"));
+        if stale > 0 {
+            tracing::info!(
+                stale,
+                "removed the upload spools of server processes that were stopped mid-upload"
+            );
+        }
         if config.demo {
             crate::demo::load(&db)
                 .await
