@@ -925,8 +925,8 @@ impl Parser {
 
     /// How the buffered samples are timed one by one, if they can be.
     fn timeline_mode(&self) -> Option<TimelineMode> {
-        if self.clock.is_some() {
-            (self.device_s.len() == self.samples.line.len()).then_some(TimelineMode::DeviceClock)
+        if self.clock.is_some() && self.device_s.len() == self.samples.line.len() {
+            Some(TimelineMode::DeviceClock)
         } else if !self.arrivals_complete {
             self.options.nominal_rate.map(TimelineMode::NominalRate)
         } else {
@@ -1277,7 +1277,9 @@ impl Parser {
             ));
             return resolved;
         }
-        if let Some(mode) = mode {
+        // A capture without samples has no time source, as `resolve` says of it.
+        let untimed_empty = self.timeline.is_none() && self.samples.line.is_empty();
+        if let Some(mode) = mode.filter(|_| !untimed_empty) {
             let t_s = self.time_buffered(mode);
             let mut resolved = timebase::Resolved::untimed(self.options.nominal_rate);
             if let Some(timeline) = &self.timeline {
@@ -1293,7 +1295,6 @@ impl Parser {
         let starts: Vec<usize> = self.segments.iter().map(|s| s.start_index).collect();
         let resolved = timebase::resolve(
             &TimeInputs {
-                device_s: None,
                 arrival_s: self.arrivals_complete.then_some(self.arrival_s.as_slice()),
                 segment_starts: &starts,
                 nominal: self.options.nominal_rate,

@@ -662,3 +662,12 @@ fn parallel_reading_matches_one_thread() {
         assert_eq!(parser.finish(), one, "{threads} threads");
     }
 }
+
+/// A capture without samples has no time source, whatever its header declares.
+#[test]
+fn a_header_alone_has_no_time_source() {
+    let capture = parse(b"t_ms,x_g,y_g,z_g\n");
+    assert_eq!(capture.accepted, 0);
+    assert_eq!(capture.time_source, TimeSource::None);
+    assert_eq!(capture.duration_s, 0.0);
+}

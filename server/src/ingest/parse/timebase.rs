@@ -162,8 +162,6 @@ impl ClockTracker {
 
 /// What the time base is computed from.
 pub(crate) struct TimeInputs<'a> {
-    /// Unwrapped device time per sample (s), if the format prints one.
-    pub device_s: Option<&'a [f64]>,
     /// Host arrival time per sample (s), when every sample has one.
     pub arrival_s: Option<&'a [f64]>,
     /// Index of the first sample of each segment (starts with 0 when non-empty).
@@ -210,7 +208,9 @@ fn segment_ranges(starts: &[usize], n: usize) -> Vec<std::ops::Range<usize>> {
         .collect()
 }
 
-/// Computes sample times, rate and jitter (see the module docs for the method).
+/// Computes sample times, rate and jitter from arrival times over the whole capture
+/// (see the module docs for the method). Device-clock and nominal-rate times resolve
+/// one sample at a time, on a [`Timeline`] (`Parser::time_buffered`).
 pub(crate) fn resolve(inputs: &TimeInputs<'_>, n: usize) -> Resolved {
     let segments = segment_ranges(inputs.segment_starts, n);
     let arrivals = inputs.arrival_s.filter(|a| a.len() == n);
@@ -219,30 +219,8 @@ pub(crate) fn resolve(inputs: &TimeInputs<'_>, n: usize) -> Resolved {
     if n == 0 {
         return resolved;
     }
-    if inputs.device_s.is_some_and(|d| d.len() == n) {
-        resolved.t_s.reserve(n);
-        along_timeline(
-            TimelineMode::DeviceClock,
-            inputs,
-            arrivals,
-            &segments,
-            &mut resolved,
-        );
-    } else if let Some(arrivals) = arrivals {
+    if let Some(arrivals) = arrivals {
         from_arrivals(arrivals, &segments, inputs.nominal, &mut resolved);
-    } else if let Some(rate) = inputs.nominal {
-        resolved.t_s.reserve(n);
-        let inputs = TimeInputs {
-            device_s: None,
-            ..*inputs
-        };
-        along_timeline(
-            TimelineMode::NominalRate(rate),
-            &inputs,
-            None,
-            &segments,
-            &mut resolved,
-        );
     } else {
         resolved.warnings.push(Warning::new(
             WarningCode::NoTimeBase,
@@ -264,8 +242,8 @@ pub(crate) enum TimelineMode {
 
 /// Sample times from a device clock or a nominal rate, resolved one sample at a time
 /// in capture order, with the rate, jitter and gap statistics accumulated on the way.
-/// [`resolve`] runs it over a whole capture and an upload runs it as the capture
-/// streams in (`Parser::take_timed`): the same arithmetic, so both give one verdict.
+/// The parser runs it over a whole capture and, for an upload, as the capture streams
+/// in (`Parser::take_timed`): the same arithmetic, so both give one verdict.
 ///
 /// Within a segment `t = start + (device − device at the segment's start)` (or
 /// `start + j / rate`). A segment after a reset starts at its arrival time when
@@ -441,29 +419,6 @@ impl Timeline {
     }
 }
 
-/// Runs a [`Timeline`] over a whole capture.
-fn along_timeline(
-    mode: TimelineMode,
-    inputs: &TimeInputs<'_>,
-    arrivals: Option<&[f64]>,
-    segments: &[std::ops::Range<usize>],
-    resolved: &mut Resolved,
-) {
-    let mut timeline = Timeline::new(mode, inputs.nominal);
-    let device_s = inputs.device_s;
-    for seg in segments {
-        for i in seg.clone() {
-            let t = timeline.push(
-                device_s.map(|d| d[i]),
-                arrivals.map(|a| a[i]),
-                i == seg.start,
-            );
-            resolved.t_s.push(t);
-        }
-    }
-    timeline.summarise(resolved);
-}
-
 fn from_arrivals(
     arrivals: &[f64],
     segments: &[std::ops::Range<usize>],
@@ -602,7 +557,6 @@ mod tests {
         let nominal = SampleRate::new(100.0).ok();
         let resolved = resolve(
             &TimeInputs {
-                device_s: None,
                 arrival_s: Some(&arrival),
                 segment_starts: &[0],
                 nominal,
