@@ -38,23 +38,6 @@ pub async fn chunks(
     .await)
 }
 
-/// The first `count` chunks of a stream (`seq < count`), in order: the chunks a content
-/// digest covers, whatever was appended since.
-pub async fn first_chunks(
-    db: &Db,
-    stream_id: i64,
-    count: i64,
-) -> Result<Vec<StoredChunk>, sqlx::Error> {
-    on_pool!(db, pool => sqlx::query_as::<_, StoredChunk>(
-        "select seq, t_start_s, t_end_s, sample_count, codec_version, payload from sample_chunks \
-         where stream_id = $1 and seq < $2 order by seq",
-    )
-    .bind(stream_id)
-    .bind(count)
-    .fetch_all(pool)
-    .await)
-}
-
 /// The next free chunk sequence number of a stream.
 pub async fn next_seq(db: &Db, stream_id: i64) -> Result<i64, sqlx::Error> {
     on_pool!(db, pool => sqlx::query_scalar::<_, i64>(

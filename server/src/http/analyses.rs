@@ -72,7 +72,8 @@ impl StreamSamples {
     pub(crate) async fn fetch(&mut self, state: &AppState) -> ApiResult<()> {
         if self.chunks.is_none() {
             let chunks =
-                db::samples::first_chunks(&state.db, self.stream_id, self.content.chunks()).await?;
+                db::samples::chunk_range(&state.db, self.stream_id, 0, self.content.chunks())
+                    .await?;
             self.chunks = Some(Arc::new(chunks));
         }
         Ok(())
