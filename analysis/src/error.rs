@@ -61,6 +61,14 @@ pub enum Error {
         /// Why (e.g. the determinant is negative).
         reason: String,
     },
+    /// A record read piece by piece ([`crate::replay::Replay`]) could not be read
+    /// (a stored chunk is missing or damaged): a failure of the source, not of
+    /// the request.
+    #[error("the record could not be read: {reason}")]
+    Source {
+        /// What failed, as the source reports it.
+        reason: String,
+    },
     /// A model with negative modal stiffness: it diverges instead of vibrating.
     #[error("model is unstable: {reason}")]
     Unstable {
@@ -87,6 +95,7 @@ impl Error {
             | Self::DimensionMismatch { parameter, .. } => parameter,
             Self::NotSymmetric { matrix, .. } | Self::NotPositiveDefinite { matrix, .. } => matrix,
             Self::Unstable { .. } => "model",
+            Self::Source { .. } => "samples",
         }
     }
 }

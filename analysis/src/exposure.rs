@@ -18,9 +18,9 @@ pub mod daily;
 pub mod metrics;
 
 pub use assessment::{
-    AssessOptions, AxesExposure, AxisExposure, ClippingCount, DailyExposure, ExposureAssessment,
-    ExposureMethod, RunningRmsHistory, SegmentSummary, Warning, WarningCode, assess,
-    assess_segments, count_clipping, running_rms_history,
+    AssessOptions, AxesExposure, AxisExposure, CLIPPING_FRACTION, ClippingCount, DailyExposure,
+    ExposureAssessment, ExposureMethod, RunningRmsHistory, SegmentSummary, Warning, WarningCode,
+    assess, assess_replay, assess_segments, count_clipping, running_rms_history,
 };
 pub use daily::{
     ExposureKind, ExposureStatus, PartialExposure, Task, WorkdayExposure, daily_exposure,

@@ -23,6 +23,7 @@
 //! - [`calibration`]: six-position (tumble) calibration of a triaxial accelerometer.
 //! - [`timebase`]: sample times to contiguous segments on uniform grids (pauses, resets, jitter).
 //! - [`decimate`]: min/max decimation for plots.
+//! - [`replay`]: records read piece by piece, for analyses in bounded memory.
 
 #![warn(missing_docs)]
 
@@ -32,6 +33,7 @@ pub mod decimate;
 pub mod error;
 pub mod exposure;
 pub mod modal;
+pub mod replay;
 pub mod signal;
 pub mod spectrum;
 pub mod timebase;

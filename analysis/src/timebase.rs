@@ -45,6 +45,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::replay::{Columns, InMemory, Replay};
 use crate::{Error, Result};
 
 /// An interval longer than this many typical intervals ends a segment (a pause).
@@ -110,9 +111,19 @@ pub struct TimeSegment {
     /// Gap from the previous segment's end to this start, s (`None` for the first,
     /// negative after a reset).
     pub gap_s: Option<f64>,
-    /// Grid index of each input sample when it is not simply its position.
+    /// Grid index of each input sample when it is not simply its position (a
+    /// whole-record plan of a repaired segment).
     #[serde(skip)]
     grid_index: Option<Vec<u32>>,
+    /// Some samples were lost or repeated: the grid is not the input.
+    #[serde(skip)]
+    repaired: bool,
+    /// The stamp of its first input sample, s.
+    #[serde(skip)]
+    first_stamp_s: f64,
+    /// The mean interval T₀ the grid indices were assigned with, s.
+    #[serde(skip)]
+    assignment_t0_s: f64,
 }
 
 impl TimeSegment {
@@ -138,12 +149,21 @@ impl TimeSegment {
             cause,
             gap_s: None,
             grid_index: None,
+            repaired: false,
+            first_stamp_s: start_s,
+            assignment_t0_s: 0.0,
         }
     }
 
     /// Duration N / fs of its grid, s.
     pub fn duration_s(&self) -> f64 {
         self.samples as f64 / self.sample_rate_hz
+    }
+
+    /// Whether samples were lost or repeated: its grid is not its input samples
+    /// ([`SegmentGrid`] makes it).
+    pub fn repaired(&self) -> bool {
+        self.repaired
     }
 
     /// Input samples it covers.
@@ -164,26 +184,15 @@ impl TimeSegment {
                 got: format!("{} samples", values.len()),
             });
         }
-        let input = &values[self.start_index..self.end_index];
-        let Some(index) = &self.grid_index else {
-            return Ok(input.to_vec());
-        };
-        let mut out = Vec::with_capacity(self.samples);
-        let mut previous: Option<(u32, f64)> = None;
-        for (&k, &v) in index.iter().zip(input) {
-            match previous {
-                Some((pk, _)) if k == pk => continue, // duplicate: the first is kept
-                Some((pk, pv)) => {
-                    let steps = f64::from(k - pk);
-                    for j in 1..(k - pk) {
-                        out.push(pv + (v - pv) * f64::from(j) / steps);
-                    }
-                }
-                None => {}
-            }
-            out.push(v);
-            previous = Some((k, v));
+        if self.repaired && self.grid_index.is_none() {
+            return Err(Error::invalid(
+                "t_s",
+                "a segment planned piece by piece is gridded from its time stamps (SegmentGrid)",
+            ));
         }
+        let mut out = [Vec::with_capacity(self.samples)];
+        SegmentGrid::new(self).push(&[], &[&values[self.start_index..self.end_index]], &mut out)?;
+        let [out] = out;
         Ok(out)
     }
 }
@@ -239,22 +248,50 @@ impl SegmentPlan {
 /// [`Error::NonFinite`] (`t_s`); [`Error::InvalidParameter`] (`t_s`) when no
 /// segment has two distinct times (no rate can be measured).
 pub fn plan_segments(t_s: &[f64]) -> Result<SegmentPlan> {
-    if t_s.len() < 2 {
+    let mut plan = plan_replay(&mut InMemory::times(t_s))?;
+    // Whole records are gridded from their values alone: keep the repaired indices.
+    for segment in &mut plan.segments {
+        if segment.repaired {
+            let mut assigner = Assigner::new(segment.first_stamp_s, segment.assignment_t0_s);
+            let index = t_s[segment.start_index..segment.end_index]
+                .iter()
+                .map(|&t| assigner.next(t).0)
+                .collect();
+            segment.grid_index = Some(index);
+        }
+    }
+    Ok(plan)
+}
+
+/// [`plan_segments`] of a record read piece by piece: four passes over its times
+/// (resets and interval medians, pauses, fits, residuals), holding only per-segment
+/// sums, so a stream of any length is planned in bounded memory. The segments of
+/// a repaired grid keep no index: a replay grids them again ([`SegmentGrid`]).
+///
+/// # Errors
+/// As [`plan_segments`]; the source's errors.
+pub fn plan_replay(source: &mut dyn Replay) -> Result<SegmentPlan> {
+    let stretches = reset_stretches(source)?;
+    let n = stretches.last().map_or(0, |s| s.range.end);
+    if n < 2 {
         return Err(Error::InsufficientData {
             parameter: "t_s".into(),
             needed: 2,
-            got: t_s.len(),
+            got: n,
         });
     }
-    crate::signal::check_finite("t_s", t_s)?;
-    let mut segments = Vec::new();
-    for (stretch, cause) in split(t_s) {
-        let mut seg = fit(t_s, stretch, cause);
-        seg.gap_s = segments
+    let mut segments = pause_segments(source, &stretches)?;
+    fit_lines(source, &mut segments)?;
+    fit_residuals(source, &mut segments)?;
+    let mut plan = Vec::with_capacity(segments.len());
+    for stats in segments {
+        let mut seg = stats.segment;
+        seg.gap_s = plan
             .last()
             .map(|p: &TimeSegment| seg.start_s - (p.start_s + p.duration_s()));
-        segments.push(seg);
+        plan.push(seg);
     }
+    let mut segments = plan;
     // One-sample segments have no interval of their own: borrow a neighbour's rate.
     let measured: Vec<(usize, f64)> = segments
         .iter()
@@ -281,51 +318,371 @@ pub fn plan_segments(t_s: &[f64]) -> Result<SegmentPlan> {
     Ok(SegmentPlan { segments })
 }
 
-/// Ranges of samples between resets and pauses, with the cause of each start.
-fn split(t_s: &[f64]) -> Vec<(std::ops::Range<usize>, SegmentCause)> {
-    // Reset-free stretches first: their typical interval sets the pause threshold.
-    let mut stretches = Vec::new();
-    let mut start = 0;
-    let mut cause = SegmentCause::RecordStart;
-    for i in 1..t_s.len() {
-        if t_s[i] < t_s[i - 1] {
-            stretches.push((start..i, cause));
-            start = i;
-            cause = SegmentCause::ClockReset;
+/// Calls `visit(i, t_i)` for every time of the record, in order.
+fn each_time(
+    source: &mut dyn Replay,
+    mut visit: impl FnMut(usize, f64) -> Result<()>,
+) -> Result<()> {
+    let mut i = 0;
+    source.replay(Columns::Times, &mut |piece| {
+        if piece.t_s.len() != piece.len() {
+            return Err(Error::invalid("t_s", "the record has no time stamps"));
         }
-    }
-    stretches.push((start..t_s.len(), cause));
-    let mut out = Vec::new();
-    for (range, cause) in stretches {
-        let typical = median_positive_interval(&t_s[range.clone()]);
-        let mut start = range.start;
-        let mut cause = cause;
-        if let Some(m) = typical {
-            for i in range.start + 1..range.end {
-                if t_s[i] - t_s[i - 1] > PAUSE_FACTOR * m {
-                    out.push((start..i, cause));
-                    start = i;
-                    cause = SegmentCause::Pause;
-                }
-            }
+        for &t in piece.t_s {
+            visit(i, t)?;
+            i += 1;
         }
-        out.push((start..range.end, cause));
-    }
-    out
+        Ok(())
+    })
 }
 
-fn median_positive_interval(t: &[f64]) -> Option<f64> {
-    let mut d: Vec<f64> = t
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .filter(|d| *d > 0.0)
-        .collect();
-    if d.is_empty() {
-        return None;
+/// A reset-free stretch of the record and the median of its positive intervals.
+struct Stretch {
+    range: std::ops::Range<usize>,
+    cause: SegmentCause,
+    median: Option<f64>,
+}
+
+/// Distinct positive intervals a stretch's median is counted from exactly; a
+/// stretch with more (host arrival times) finds it by radix passes instead.
+const EXACT_MEDIAN_DISTINCT: usize = 1 << 16;
+/// Stretches whose median is refined in one pass (each holds 2^16 counts).
+const REFINED_STRETCHES_PER_PASS: usize = 16;
+
+/// The positive intervals of one stretch, counted by value while few are distinct.
+#[derive(Default)]
+struct IntervalCounts {
+    counts: std::collections::HashMap<u64, u64>,
+    total: u64,
+    overflowed: bool,
+}
+
+impl IntervalCounts {
+    fn push(&mut self, d: f64) {
+        self.total += 1;
+        if self.overflowed {
+            return;
+        }
+        *self.counts.entry(d.to_bits()).or_insert(0) += 1;
+        if self.counts.len() > EXACT_MEDIAN_DISTINCT {
+            self.overflowed = true;
+            self.counts = Default::default();
+        }
     }
-    let mid = d.len() / 2;
-    let (_, m, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
-    Some(*m)
+
+    /// The element of rank ⌊total / 2⌋ of the sorted intervals (`None`: none, or
+    /// too many distinct values counted).
+    fn median(&self) -> Option<f64> {
+        if self.total == 0 || self.overflowed {
+            return None;
+        }
+        // Positive finite f64 order as their bit patterns.
+        let mut values: Vec<(u64, u64)> = self.counts.iter().map(|(b, c)| (*b, *c)).collect();
+        values.sort_unstable();
+        let mut rank = self.total / 2;
+        for (bits, count) in values {
+            if rank < count {
+                return Some(f64::from_bits(bits));
+            }
+            rank -= count;
+        }
+        None
+    }
+}
+
+/// Pass 1: reset-free stretches and the median of each one's positive intervals.
+fn reset_stretches(source: &mut dyn Replay) -> Result<Vec<Stretch>> {
+    let mut stretches = Vec::new();
+    let mut overflowed = Vec::new();
+    let mut counts = IntervalCounts::default();
+    let mut start = 0;
+    let mut cause = SegmentCause::RecordStart;
+    let mut previous = f64::NAN;
+    let mut close = |range: std::ops::Range<usize>,
+                     cause,
+                     counts: &IntervalCounts,
+                     stretches: &mut Vec<Stretch>| {
+        if counts.overflowed {
+            overflowed.push((stretches.len(), counts.total));
+        }
+        stretches.push(Stretch {
+            range,
+            cause,
+            median: counts.median(),
+        });
+    };
+    let mut n = 0;
+    each_time(source, |i, t| {
+        if !t.is_finite() {
+            return Err(Error::NonFinite {
+                parameter: "t_s".into(),
+                index: i,
+            });
+        }
+        if i > 0 {
+            if t < previous {
+                close(start..i, cause, &counts, &mut stretches);
+                counts = IntervalCounts::default();
+                start = i;
+                cause = SegmentCause::ClockReset;
+            } else if t > previous {
+                counts.push(t - previous);
+            }
+        }
+        previous = t;
+        n = i + 1;
+        Ok(())
+    })?;
+    close(start..n, cause, &counts, &mut stretches);
+    for group in overflowed.chunks(REFINED_STRETCHES_PER_PASS) {
+        let medians = radix_medians(source, &stretches, group)?;
+        for (&(s, _), m) in group.iter().zip(medians) {
+            stretches[s].median = Some(m);
+        }
+    }
+    Ok(stretches)
+}
+
+/// The medians of the `group` stretches ((index, interval count)), exactly, by
+/// four passes each fixing 16 more bits of the median's bit pattern.
+fn radix_medians(
+    source: &mut dyn Replay,
+    stretches: &[Stretch],
+    group: &[(usize, u64)],
+) -> Result<Vec<f64>> {
+    let mut prefix = vec![0u64; group.len()];
+    let mut rank: Vec<u64> = group.iter().map(|(_, total)| total / 2).collect();
+    for known_bits in [0u32, 16, 32, 48] {
+        let mut histograms = vec![vec![0u64; 1 << 16]; group.len()];
+        let ranges: Vec<_> = group
+            .iter()
+            .map(|(s, _)| stretches[*s].range.clone())
+            .collect();
+        let mut previous = f64::NAN;
+        let mut current = 0;
+        each_time(source, |i, t| {
+            while current < ranges.len() && i >= ranges[current].end {
+                current += 1;
+            }
+            if current < ranges.len()
+                && i > ranges[current].start
+                && i < ranges[current].end
+                && t > previous
+            {
+                let bits = (t - previous).to_bits();
+                let matches = known_bits == 0
+                    || bits >> (64 - known_bits) == prefix[current] >> (64 - known_bits);
+                if matches {
+                    histograms[current][((bits >> (48 - known_bits)) & 0xFFFF) as usize] += 1;
+                }
+            }
+            previous = t;
+            Ok(())
+        })?;
+        for (g, histogram) in histograms.iter().enumerate() {
+            for (digit, &count) in histogram.iter().enumerate() {
+                if rank[g] < count {
+                    prefix[g] |= (digit as u64) << (48 - known_bits);
+                    break;
+                }
+                rank[g] -= count;
+            }
+        }
+    }
+    Ok(prefix.into_iter().map(f64::from_bits).collect())
+}
+
+/// A segment being planned, with the sums its fit needs.
+struct SegmentStats {
+    segment: TimeSegment,
+    last_stamp_s: f64,
+    non_increasing: usize,
+    /// Set by the line fit: the assignment and the line to take residuals about.
+    assigned: bool,
+    line: Option<(f64, f64)>,
+}
+
+/// Pass 2: the stretches cut at pauses, with each segment's first and last
+/// stamps, smallest positive interval and count of non-increasing intervals.
+fn pause_segments(source: &mut dyn Replay, stretches: &[Stretch]) -> Result<Vec<SegmentStats>> {
+    let mut segments: Vec<SegmentStats> = Vec::new();
+    let mut stretch = 0;
+    let mut previous = f64::NAN;
+    each_time(source, |i, t| {
+        while i >= stretches[stretch].range.end {
+            stretch += 1;
+        }
+        let s = &stretches[stretch];
+        let new_segment = if i == s.range.start {
+            Some(s.cause)
+        } else {
+            s.median
+                .filter(|m| t - previous > PAUSE_FACTOR * m)
+                .map(|_| SegmentCause::Pause)
+        };
+        match new_segment {
+            Some(cause) => {
+                if let Some(last) = segments.last_mut() {
+                    last.segment.end_index = i;
+                }
+                let mut segment = TimeSegment::consecutive(i..i + 1, t, f64::NAN, cause);
+                segment.first_stamp_s = t;
+                segment.stamp_resolution_s = f64::INFINITY;
+                segments.push(SegmentStats {
+                    segment,
+                    last_stamp_s: t,
+                    non_increasing: 0,
+                    assigned: false,
+                    line: None,
+                });
+            }
+            None => {
+                let last = segments.last_mut().expect("a segment starts at sample 0");
+                let d = t - previous;
+                if d > 0.0 {
+                    last.segment.stamp_resolution_s = last.segment.stamp_resolution_s.min(d);
+                } else {
+                    last.non_increasing += 1;
+                }
+                last.last_stamp_s = t;
+            }
+        }
+        previous = t;
+        Ok(())
+    })?;
+    let n = stretches.last().map_or(0, |s| s.range.end);
+    if let Some(last) = segments.last_mut() {
+        last.segment.end_index = n;
+    }
+    for stats in &mut segments {
+        let seg = &mut stats.segment;
+        seg.samples = seg.input_len();
+        let span = stats.last_stamp_s - seg.first_stamp_s;
+        if seg.samples < 2 || span <= 0.0 {
+            // No interval to fit: the segment stays as it is, at a borrowed rate.
+            seg.stamp_resolution_s = 0.0;
+            continue;
+        }
+        seg.assignment_t0_s = span / (seg.samples - 1) as f64;
+    }
+    Ok(segments)
+}
+
+/// Whether a segment has a span to fit (pass 2 gave it a mean interval).
+fn fittable(stats: &SegmentStats) -> bool {
+    stats.segment.assignment_t0_s > 0.0
+}
+
+/// Pass 3: each fittable segment's grid indices (unless its stamps are coarse)
+/// and least-squares line.
+fn fit_lines(source: &mut dyn Replay, segments: &mut [SegmentStats]) -> Result<()> {
+    struct Fitting {
+        assigner: Option<Assigner>,
+        consecutive: LineFit,
+        position: usize,
+    }
+    let mut current = 0;
+    let mut fitting: Option<Fitting> = None;
+    let finish = |stats: &mut SegmentStats, f: Fitting| {
+        let seg = &mut stats.segment;
+        let n = seg.input_len();
+        let assigned = f
+            .assigner
+            .filter(|a| (a.filled + a.duplicates) as f64 <= MAX_REPAIRED_FRACTION * n as f64);
+        let line = match assigned {
+            Some(a) => {
+                seg.method = GridMethod::NearestIndex;
+                seg.duplicates = a.duplicates;
+                seg.filled = a.filled;
+                seg.samples = a.samples();
+                seg.repaired = a.filled > 0 || a.duplicates > 0;
+                stats.assigned = true;
+                a.line
+            }
+            None => f.consecutive,
+        };
+        stats.line = line.line().filter(|(_, b)| *b > 0.0);
+    };
+    each_time(source, |i, t| {
+        while i >= segments[current].segment.end_index {
+            if let Some(f) = fitting.take() {
+                finish(&mut segments[current], f);
+            }
+            current += 1;
+        }
+        let stats = &segments[current];
+        if !fittable(stats) {
+            return Ok(());
+        }
+        let seg = &stats.segment;
+        let f = fitting.get_or_insert_with(|| {
+            let n = seg.input_len();
+            let coarse = stats.non_increasing as f64 > COARSE_ZERO_FRACTION * (n - 1) as f64;
+            Fitting {
+                assigner: (!coarse).then(|| Assigner::new(seg.first_stamp_s, seg.assignment_t0_s)),
+                consecutive: LineFit::default(),
+                position: 0,
+            }
+        });
+        if let Some(a) = &mut f.assigner {
+            a.next(t);
+        }
+        f.consecutive.push(f.position as f64, t - seg.first_stamp_s);
+        f.position += 1;
+        Ok(())
+    })?;
+    if let Some(f) = fitting.take() {
+        finish(&mut segments[current], f);
+    }
+    Ok(())
+}
+
+/// Pass 4: the r.m.s. residual of the stamps about each segment's line, its
+/// start and rate.
+fn fit_residuals(source: &mut dyn Replay, segments: &mut [SegmentStats]) -> Result<()> {
+    let mut current = 0;
+    let mut position = 0;
+    let mut assigner: Option<Assigner> = None;
+    let mut sums = (0.0, 0.0);
+    let close = |stats: &mut SegmentStats, (sum_sq, count): (f64, f64)| {
+        if let Some((a, b)) = stats.line {
+            let seg = &mut stats.segment;
+            seg.jitter_s = (sum_sq / count).sqrt();
+            seg.start_s = seg.first_stamp_s + a;
+            seg.sample_rate_hz = 1.0 / b;
+        }
+    };
+    each_time(source, |i, t| {
+        while i >= segments[current].segment.end_index {
+            close(&mut segments[current], sums);
+            sums = (0.0, 0.0);
+            position = 0;
+            assigner = None;
+            current += 1;
+        }
+        let stats = &segments[current];
+        let Some((a, b)) = stats.line else {
+            return Ok(());
+        };
+        let seg = &stats.segment;
+        let k = if seg.repaired {
+            let assigner = assigner
+                .get_or_insert_with(|| Assigner::new(seg.first_stamp_s, seg.assignment_t0_s));
+            match assigner.next(t) {
+                (_, true) => return Ok(()),
+                (k, false) => f64::from(k),
+            }
+        } else {
+            position as f64
+        };
+        position += 1;
+        let r = t - seg.first_stamp_s - (a + b * k);
+        sums.0 += r * r;
+        sums.1 += 1.0;
+        Ok(())
+    })?;
+    close(&mut segments[current], sums);
+    Ok(())
 }
 
 /// Running least-squares line t = a + b·k.
@@ -359,129 +716,149 @@ impl LineFit {
     }
 }
 
-fn fit(t_s: &[f64], range: std::ops::Range<usize>, cause: SegmentCause) -> TimeSegment {
-    let t = &t_s[range.clone()];
-    let n = t.len();
-    let mut seg = TimeSegment::consecutive(range, t[0], f64::NAN, cause);
-    let span = t[n - 1] - t[0];
-    if n < 2 || span <= 0.0 {
-        return seg;
-    }
-    let t0 = span / (n - 1) as f64;
-    let resolution = t
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .filter(|d| *d > 0.0)
-        .fold(f64::INFINITY, f64::min);
-    let non_increasing = t.windows(2).filter(|w| w[1] <= w[0]).count();
-    seg.stamp_resolution_s = resolution;
-    let coarse = non_increasing as f64 > COARSE_ZERO_FRACTION * (n - 1) as f64;
-    let assigned = if coarse { None } else { assign_indices(t, t0) };
-    let mut line = LineFit::default();
-    match assigned {
-        Some(assignment) => {
-            seg.method = GridMethod::NearestIndex;
-            seg.duplicates = assignment.duplicates;
-            seg.filled = assignment.filled;
-            seg.samples = assignment.samples;
-            line = assignment.line;
-            if seg.filled > 0 || seg.duplicates > 0 {
-                seg.grid_index = Some(assignment.index);
-            }
-        }
-        None => {
-            for (i, v) in t.iter().enumerate() {
-                line.push(i as f64, v - t[0]);
-            }
-        }
-    }
-    let Some((a, b)) = line.line().filter(|(_, b)| *b > 0.0) else {
-        return seg;
-    };
-    // Residual r.m.s. about the fitted line.
-    let mut sum_sq = 0.0;
-    let mut count = 0.0;
-    match &seg.grid_index {
-        Some(index) => {
-            let mut previous = None;
-            for (&k, v) in index.iter().zip(t) {
-                if previous == Some(k) {
-                    continue;
-                }
-                previous = Some(k);
-                let r = v - t[0] - (a + b * f64::from(k));
-                sum_sq += r * r;
-                count += 1.0;
-            }
-        }
-        None => {
-            for (i, v) in t.iter().enumerate() {
-                let r = v - t[0] - (a + b * i as f64);
-                sum_sq += r * r;
-                count += 1.0;
-            }
-        }
-    }
-    seg.jitter_s = (sum_sq / count).sqrt();
-    seg.start_s = t[0] + a;
-    seg.sample_rate_hz = 1.0 / b;
-    seg
-}
-
-/// Grid indices from stamps finer than the sampling (see the module docs).
-struct Assignment {
-    index: Vec<u32>,
+/// Grid indices from stamps finer than the sampling (see the module docs): each
+/// sample at the grid index nearest its stamp, tracking the running fit. The same
+/// stamps in the same order get the same indices, however often it is replayed.
+#[derive(Debug, Clone)]
+struct Assigner {
+    first_stamp_s: f64,
+    /// T₀, the segment's mean interval.
+    t0: f64,
     line: LineFit,
-    samples: usize,
+    k: u32,
+    started: bool,
     filled: usize,
     duplicates: usize,
 }
 
-/// Each sample at the grid index nearest its stamp, tracking the running fit.
-/// `None` when the stamps are too coarse for it: more than
-/// [`MAX_REPAIRED_FRACTION`] of the samples would be lost or duplicated lines,
-/// which real captures are not (a stamp quantum near or above the interval is).
-fn assign_indices(t: &[f64], t0: f64) -> Option<Assignment> {
-    let n = t.len();
-    let mut index = Vec::with_capacity(n);
-    let mut line = LineFit::default();
-    let (mut filled, mut duplicates) = (0usize, 0usize);
-    let mut k: u32 = 0;
-    index.push(0);
-    line.push(0.0, 0.0);
-    for &ti in &t[1..] {
+impl Assigner {
+    fn new(first_stamp_s: f64, t0: f64) -> Self {
+        Self {
+            first_stamp_s,
+            t0,
+            line: LineFit::default(),
+            k: 0,
+            started: false,
+            filled: 0,
+            duplicates: 0,
+        }
+    }
+
+    /// The grid index of the next stamp, and whether it duplicates the one before.
+    fn next(&mut self, ti: f64) -> (u32, bool) {
+        if !self.started {
+            self.started = true;
+            self.line.push(0.0, 0.0);
+            return (0, false);
+        }
         // Until the fit has enough points its slope is noisier than the mean
         // interval T₀ (whose bias, the lost-line fraction, matters only far out).
+        let line = &self.line;
         let (a, b) = match line.line() {
             Some(fitted) if line.n >= SLOPE_FIT_MIN_POINTS => fitted,
-            _ => ((line.st - t0 * line.sk) / line.n, t0),
+            _ => ((line.st - self.t0 * line.sk) / line.n, self.t0),
         };
-        let predicted = ((ti - t[0] - a) / b).round();
+        let predicted = ((ti - self.first_stamp_s - a) / b).round();
         // Never back: a stamp early by more than half an interval is a duplicate.
-        let next = if predicted <= f64::from(k) {
-            k
+        let next = if predicted <= f64::from(self.k) {
+            self.k
         } else {
             predicted.min(f64::from(u32::MAX)) as u32
         };
-        if next == k {
-            duplicates += 1;
+        if next == self.k {
+            self.duplicates += 1;
+            (next, true)
         } else {
-            filled += (next - k - 1) as usize;
-            k = next;
-            line.push(f64::from(k), ti - t[0]);
+            self.filled += (next - self.k - 1) as usize;
+            self.k = next;
+            self.line.push(f64::from(next), ti - self.first_stamp_s);
+            (next, false)
         }
-        index.push(k);
     }
-    if (filled + duplicates) as f64 > MAX_REPAIRED_FRACTION * n as f64 {
-        return None;
+
+    /// Grid samples so far.
+    fn samples(&self) -> usize {
+        self.k as usize + 1
     }
-    Some(Assignment {
-        index,
-        line,
-        samples: k as usize + 1,
-        filled,
-        duplicates,
-    })
+}
+
+/// One segment's input samples put on its grid as they are read: duplicates
+/// dropped, lost lines filled by linear interpolation ([`TimeSegment::gridded`]
+/// of a whole record is this over one piece).
+#[derive(Debug, Clone)]
+pub struct SegmentGrid<'s> {
+    segment: &'s TimeSegment,
+    /// Input samples of the segment seen so far.
+    position: usize,
+    assigner: Option<Assigner>,
+    /// The last grid sample written: its index and values.
+    previous: Option<(u32, [f64; 3])>,
+}
+
+impl<'s> SegmentGrid<'s> {
+    /// A grid for `segment`'s input samples, which must then be pushed in order.
+    pub fn new(segment: &'s TimeSegment) -> Self {
+        let assigner = (segment.repaired && segment.grid_index.is_none())
+            .then(|| Assigner::new(segment.first_stamp_s, segment.assignment_t0_s));
+        Self {
+            segment,
+            position: 0,
+            assigner,
+            previous: None,
+        }
+    }
+
+    /// Appends to `out` the grid samples of the next input samples `values` (one
+    /// slice per axis, 1 to 3 axes, each as long as `t_s`; `t_s` is needed only by
+    /// a repaired segment of a plan made by [`plan_replay`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] (`t_s`) when such a segment gets no times.
+    pub fn push(&mut self, t_s: &[f64], values: &[&[f64]], out: &mut [Vec<f64>]) -> Result<()> {
+        let count = values.first().map_or(0, |v| v.len());
+        if !self.segment.repaired {
+            for (o, v) in out.iter_mut().zip(values) {
+                o.extend_from_slice(v);
+            }
+            self.position += count;
+            return Ok(());
+        }
+        if self.assigner.is_some() && t_s.len() < count {
+            return Err(Error::invalid(
+                "t_s",
+                "a segment with lost or repeated samples is gridded from its time stamps",
+            ));
+        }
+        for j in 0..count {
+            let k = match (&mut self.assigner, &self.segment.grid_index) {
+                (Some(a), _) => a.next(t_s[j]).0,
+                (None, Some(index)) => index[self.position + j],
+                (None, None) => (self.position + j) as u32,
+            };
+            let mut v = [0.0; 3];
+            for (slot, axis) in v.iter_mut().zip(values) {
+                *slot = axis[j];
+            }
+            match self.previous {
+                Some((pk, _)) if k == pk => continue, // duplicate: the first is kept
+                Some((pk, pv)) => {
+                    let steps = f64::from(k - pk);
+                    for step in 1..(k - pk) {
+                        for (a, o) in out.iter_mut().enumerate() {
+                            o.push(pv[a] + (v[a] - pv[a]) * f64::from(step) / steps);
+                        }
+                    }
+                }
+                None => {}
+            }
+            for (a, o) in out.iter_mut().enumerate() {
+                o.push(v[a]);
+            }
+            self.previous = Some((k, v));
+        }
+        self.position += count;
+        Ok(())
+    }
 }
 
 #[cfg(test)]
@@ -590,6 +967,43 @@ mod tests {
         for s in &plan.segments {
             assert_eq!(s.method, GridMethod::Consecutive);
             assert_rel(s.sample_rate_hz, 400.0, 1e-3);
+        }
+    }
+
+    #[test]
+    fn a_median_of_many_distinct_intervals_is_found_exactly_by_radix_passes() {
+        // Host arrival stamps: every interval distinct, more than the exact count
+        // holds; two stretches (a reset), the second one short.
+        let mut state = 1u64;
+        let mut jitter = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut t = Vec::new();
+        let mut now = 100.0;
+        for _ in 0..(EXACT_MEDIAN_DISTINCT + 5000) {
+            now += 0.001 + 0.004 * jitter();
+            t.push(now);
+        }
+        let mut now = 1.0;
+        for _ in 0..3000 {
+            now += 0.002 * (0.5 + jitter());
+            t.push(now);
+        }
+        let mut source = InMemory::times(&t).in_pieces_of(1000);
+        let stretches = reset_stretches(&mut source).unwrap();
+        assert_eq!(stretches.len(), 2);
+        for s in &stretches {
+            let mut d: Vec<f64> = t[s.range.clone()]
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .filter(|d| *d > 0.0)
+                .collect();
+            let mid = d.len() / 2;
+            let (_, want, _) = d.select_nth_unstable_by(mid, f64::total_cmp);
+            assert_eq!(s.median.unwrap().to_bits(), want.to_bits());
         }
     }
 

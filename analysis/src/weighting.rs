@@ -50,6 +50,7 @@ use crate::units::Hertz;
 
 pub mod filter;
 
+pub(crate) use filter::WeightedStream;
 pub use filter::WeightingFilter;
 
 /// Q of the two Butterworth band-limiting sections, 1/√2.

@@ -7,10 +7,11 @@ use super::daily::{
     check_exposure_hours, daily_exposure_a8, exposure_points, scaled_vdv, time_to_reach_h,
 };
 use super::metrics::{self, DEFAULT_INTEGRATION_TIME_S, RunningRms, WeightedMetrics};
+use crate::replay::{Columns, InMemory, Piece, Replay};
 use crate::signal::{Triaxial, check_finite};
-use crate::timebase::{GridMethod, SegmentCause, SegmentPlan, TimeSegment};
+use crate::timebase::{GridMethod, SegmentCause, SegmentGrid, SegmentPlan, TimeSegment};
 use crate::units::SampleRate;
-use crate::weighting::{Weighting, WeightingFilter};
+use crate::weighting::{WeightedStream, Weighting, WeightingFilter};
 use crate::{Error, Result};
 
 /// Multiplying factors k for x, y, z, seated person, health (ISO 2631-1:1997 7.2.3, Annex B).
@@ -404,6 +405,36 @@ pub fn assess_segments(
     exposure_hours: f64,
     options: &AssessOptions,
 ) -> Result<ExposureAssessment> {
+    let n = plan_len(plan);
+    for (axis, name) in axes.iter().zip(["x", "y", "z"]) {
+        if axis.len() < n {
+            return Err(Error::DimensionMismatch {
+                parameter: name.into(),
+                expected: format!("at least {n} samples"),
+                got: format!("{} samples", axis.len()),
+            });
+        }
+    }
+    let mut record = InMemory::untimed(axes.map(|a| &a[..n]));
+    assess_replay(plan, &mut record, kind, exposure_hours, options)
+}
+
+/// [`assess_segments`] of a record read piece by piece ([`crate::replay`]): two
+/// passes over `source` (the segments' means, then weighting and statistics),
+/// holding per axis the weighting's current block, the running r.m.s. window and
+/// the sums, so memory does not grow with the record's length. `source` must
+/// hold the samples `plan` was made from; its times are read only for the
+/// repaired segments of a plan made by [`crate::timebase::plan_replay`].
+///
+/// # Errors
+/// As [`assess_segments`]; the source's errors.
+pub fn assess_replay(
+    plan: &SegmentPlan,
+    source: &mut dyn Replay,
+    kind: ExposureKind,
+    exposure_hours: f64,
+    options: &AssessOptions,
+) -> Result<ExposureAssessment> {
     check_exposure_hours("exposure_hours", exposure_hours)?;
     if let Some(range) = options.range_m_s2
         && !(range.is_finite() && range > 0.0)
@@ -438,88 +469,41 @@ pub fn assess_segments(
         RunningRms::Exponential,
     )?;
     let weighting_plan = axis_weightings(kind);
-    let names = ["x", "y", "z"];
     let mut filters: Vec<(Weighting, WeightingFilter)> = Vec::with_capacity(2);
-    let mut totals = [AxisTotals::default(); 3];
-    let mut included = Vec::with_capacity(plan.segments.len());
-    let mut included_samples = 0usize;
-    let mut duration_s = 0.0;
+    // Per segment: None when the exclusion leaves nothing, else its skip and filters.
+    let mut runs = Vec::with_capacity(plan.segments.len());
     for segment in &plan.segments {
         let fs = SampleRate::new(segment.sample_rate_hz)?;
         let skip = (options.exclude_start_s * fs.hz()).ceil() as usize;
         if skip >= segment.samples {
+            runs.push(None);
             continue;
         }
-        let counted = segment.samples - skip;
-        let head = ((TRANSIENT_WINDOW_FRACTION_MAX * counted as f64) as usize).min(usize::MAX / 2);
-        for ((axis_values, name), ((weighting, _), total)) in axes
-            .into_iter()
-            .zip(names)
-            .zip(weighting_plan.iter().zip(totals.iter_mut()))
-        {
-            let axis = segment.gridded(axis_values).map_err(|e| match e {
-                Error::DimensionMismatch { expected, got, .. } => Error::DimensionMismatch {
-                    parameter: name.into(),
-                    expected,
-                    got,
-                },
-                other => other,
-            })?;
-            let (raw_sum, raw_sum_sq) = metrics::sum_and_sum_of_squares(&axis);
-            if !(raw_sum.is_finite() && raw_sum_sq.is_finite()) {
-                check_finite(name, &axis)?;
-            }
-            let filter = filter_for(&mut filters, *weighting, fs)?;
-            let mean = raw_sum / axis.len() as f64;
-            let constant = ConstantResponse::new(filter, axis.len());
-            let settling = (filter.settling_time_s() * fs.hz()).ceil() as usize;
-            let head_end = skip + settling.min(head);
-            let mut head_energy = 0.0;
-            let mut scan = metrics::WeightedMetricsScan::new(
-                fs,
-                options.integration_time_s,
-                options.running_rms,
-            )?;
-            filter.apply_in_pieces(&axis, |first, piece| {
-                constant.subtract(piece, first, mean);
-                let end = first + piece.len();
-                if end <= skip {
-                    return;
-                }
-                let from = skip.saturating_sub(first);
-                let counted_piece = &piece[from..];
-                let counted_first = first + from;
-                if counted_first < head_end {
-                    let n = (head_end - counted_first).min(counted_piece.len());
-                    head_energy += metrics::sum_of_squares(&counted_piece[..n]);
-                }
-                scan.push(counted_piece);
-            });
-            let m: WeightedMetrics = scan.finish()?;
-            let period = fs.period_s();
-            let raw_counted_sq = if skip == 0 {
-                raw_sum_sq
-            } else {
-                metrics::sum_of_squares(&axis[skip..])
-            };
-            total.raw_energy += raw_counted_sq * period;
-            total.energy += m.sum_of_squares * period;
-            total.fourth += m.sum_of_fourth_powers * period;
-            total.peak = total.peak.max(m.peak_m_s2);
-            total.mtvv = match (total.mtvv, m.mtvv_m_s2) {
-                (Some(a), Some(b)) => Some(a.max(b)),
-                (a, b) => a.or(b),
-            };
-            let head_n = head_end - skip;
-            let rest_n = counted - head_n;
-            if head_n > 0 && rest_n > 0 {
-                let rest_power = (m.sum_of_squares - head_energy) / rest_n as f64;
-                total.transient_excess += (head_energy - rest_power * head_n as f64) * period;
-            }
+        let mut filter_of_axis = [0; 3];
+        for (slot, (weighting, _)) in filter_of_axis.iter_mut().zip(&weighting_plan) {
+            *slot = filter_index(&mut filters, *weighting, fs)?;
         }
+        runs.push(Some(SegmentRun {
+            fs,
+            skip,
+            filter_of_axis,
+            raw: [RawSums::default(); 3],
+        }));
+    }
+    let clipping = segment_means(plan, source, &mut runs, options)?;
+    let clipping = options.clipping.or(source.clipping()).or(clipping);
+
+    let mut totals = [AxisTotals::default(); 3];
+    weigh_segments(plan, source, &runs, &filters, options, &mut totals)?;
+    let mut included = Vec::with_capacity(plan.segments.len());
+    let mut included_samples = 0usize;
+    let mut duration_s = 0.0;
+    for (segment, run) in plan.segments.iter().zip(&runs) {
+        let Some(run) = run else { continue };
+        let counted = segment.samples - run.skip;
         included_samples += counted;
-        duration_s += counted as f64 / fs.hz();
-        included.push(SegmentSummary::of(segment, skip));
+        duration_s += counted as f64 / run.fs.hz();
+        included.push(SegmentSummary::of(segment, run.skip));
     }
     if included_samples == 0 {
         return Err(Error::InsufficientData {
@@ -587,11 +571,6 @@ pub fn assess_segments(
     let first_filter = filters.first().map(|(_, f)| f);
     sample_rate_warnings(kind, reference_rate, &filters, &mut warnings);
     time_base_warnings(plan, &mut warnings);
-    let clipping = options.clipping.or_else(|| {
-        options
-            .range_m_s2
-            .map(|range| count_clipping(axes.map(|a| &a[..a.len().min(plan_len(plan))]), range))
-    });
     if let Some(count) = &clipping {
         clipping_warnings(count, &mut warnings);
     }
@@ -747,6 +726,376 @@ pub const TIME_BASE_METHOD: &str = "split at pauses (interval > 5 × the median 
      per segment the rate is the least-squares slope of time against grid index; samples at the grid index \
      nearest their stamp (lost samples linearly interpolated, duplicates dropped) or, when the stamps are \
      coarser than half the interval, taken as consecutive";
+
+/// One included segment of an assessment: its rate, the samples its exclusion
+/// skips, the filter of each axis (indices into the assessment's filters) and
+/// the sums of its gridded axes.
+struct SegmentRun {
+    fs: SampleRate,
+    skip: usize,
+    filter_of_axis: [usize; 3],
+    raw: [RawSums; 3],
+}
+
+/// Sums of one gridded axis of a segment.
+#[derive(Debug, Default, Clone, Copy)]
+struct RawSums {
+    samples: usize,
+    sum: f64,
+    sum_of_squares: f64,
+    /// Σ a² over the samples from the skip on.
+    counted_sum_of_squares: f64,
+}
+
+impl RawSums {
+    fn mean(&self) -> f64 {
+        self.sum / self.samples as f64
+    }
+}
+
+/// The part of `piece` (starting at record index `first`) inside each segment:
+/// `visit(segment index, in-segment offset, sub-piece)`.
+fn split_by_segment(
+    plan: &SegmentPlan,
+    cursor: &mut usize,
+    first: usize,
+    piece: Piece<'_>,
+    mut visit: impl FnMut(usize, usize, Piece<'_>) -> Result<()>,
+) -> Result<()> {
+    let end = first + piece.len();
+    let mut at = first;
+    while at < end && *cursor < plan.segments.len() {
+        let segment = &plan.segments[*cursor];
+        if at >= segment.end_index {
+            *cursor += 1;
+            continue;
+        }
+        let to = end.min(segment.end_index);
+        let (a, b) = (at - first, to - first);
+        let t_s = if piece.t_s.is_empty() {
+            piece.t_s
+        } else {
+            &piece.t_s[a..b]
+        };
+        visit(
+            *cursor,
+            at - segment.start_index,
+            Piece {
+                t_s,
+                axes: piece.axes.map(|x| &x[a..b]),
+            },
+        )?;
+        at = to;
+    }
+    Ok(())
+}
+
+/// The piece's axes on the segment's grid: the piece itself when nothing was
+/// repaired, else gridded into `buffers`.
+fn on_grid<'p>(
+    grid: &mut SegmentGrid<'_>,
+    piece: Piece<'p>,
+    buffers: &'p mut [Vec<f64>; 3],
+    repaired: bool,
+) -> Result<[&'p [f64]; 3]> {
+    if !repaired {
+        return Ok(piece.axes);
+    }
+    for b in buffers.iter_mut() {
+        b.clear();
+    }
+    grid.push(piece.t_s, &piece.axes, buffers)?;
+    let [x, y, z] = buffers;
+    Ok([&x[..], &y[..], &z[..]])
+}
+
+fn check_piece(piece: &Piece<'_>) -> Result<()> {
+    let n = piece.axes[0].len();
+    if piece.axes.iter().any(|a| a.len() != n) || (!piece.t_s.is_empty() && piece.t_s.len() != n) {
+        return Err(Error::Source {
+            reason: "a piece of the record has columns of different lengths".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Pass 1 of [`assess_replay`]: each included segment's gridded sums (hence its
+/// means), and the clipping on the values as given when `options` names a range.
+fn segment_means(
+    plan: &SegmentPlan,
+    source: &mut dyn Replay,
+    runs: &mut [Option<SegmentRun>],
+    options: &AssessOptions,
+) -> Result<Option<ClippingCount>> {
+    let names = ["x", "y", "z"];
+    let threshold = options.range_m_s2.map(|r| CLIPPING_FRACTION * r);
+    let mut clipped = [0usize; 3];
+    let mut first = 0;
+    let mut cursor = 0;
+    let mut grid: Option<(usize, SegmentGrid<'_>)> = None;
+    let mut buffers: [Vec<f64>; 3] = Default::default();
+    let total = plan_len(plan);
+    source.replay(Columns::All, &mut |piece| {
+        check_piece(&piece)?;
+        if let Some(threshold) = threshold {
+            let inside = total.saturating_sub(first).min(piece.len());
+            for (count, axis) in clipped.iter_mut().zip(piece.axes) {
+                *count += axis[..inside]
+                    .iter()
+                    .filter(|v| v.abs() >= threshold)
+                    .count();
+            }
+        }
+        split_by_segment(plan, &mut cursor, first, piece, |s, _, part| {
+            let Some(run) = &mut runs[s] else {
+                return Ok(());
+            };
+            let segment = &plan.segments[s];
+            if grid.as_ref().is_none_or(|(g, _)| *g != s) {
+                grid = Some((s, SegmentGrid::new(segment)));
+            }
+            let (_, g) = grid.as_mut().expect("set above");
+            let values = on_grid(g, part, &mut buffers, segment.repaired())?;
+            for ((raw, values), name) in run.raw.iter_mut().zip(values).zip(names) {
+                let (sum, sum_sq) = metrics::sum_and_sum_of_squares(values);
+                if !(sum.is_finite() && sum_sq.is_finite()) {
+                    check_finite(name, values).map_err(|e| match e {
+                        Error::NonFinite { parameter, index } => Error::NonFinite {
+                            parameter,
+                            index: raw.samples + index,
+                        },
+                        other => other,
+                    })?;
+                }
+                let from = run.skip.saturating_sub(raw.samples).min(values.len());
+                raw.counted_sum_of_squares += if from == 0 {
+                    sum_sq
+                } else {
+                    metrics::sum_of_squares(&values[from..])
+                };
+                raw.samples += values.len();
+                raw.sum += sum;
+                raw.sum_of_squares += sum_sq;
+            }
+            Ok(())
+        })?;
+        first += piece.len();
+        Ok(())
+    })?;
+    if first < total {
+        return Err(Error::DimensionMismatch {
+            parameter: "record".into(),
+            expected: format!("{total} samples, as planned"),
+            got: format!("{first} samples"),
+        });
+    }
+    Ok(threshold.map(|_| ClippingCount {
+        range_m_s2: options.range_m_s2.unwrap_or_default(),
+        samples: clipped,
+    }))
+}
+
+/// One axis of a segment being weighted: the weighting's stream, the removal of
+/// the mean's response, and the statistics of what it gives.
+struct AxisRun<'f> {
+    stream: WeightedStream<'f>,
+    constant: ConstantResponse,
+    mean: f64,
+    skip: usize,
+    head_end: usize,
+    head_energy: f64,
+    scan: metrics::WeightedMetricsScan,
+}
+
+impl AxisRun<'_> {
+    fn push(&mut self, values: &[f64]) {
+        let Self {
+            stream,
+            constant,
+            mean,
+            skip,
+            head_end,
+            head_energy,
+            scan,
+        } = self;
+        stream.push(values, &mut |first, piece| {
+            take_weighted(
+                constant,
+                *mean,
+                *skip,
+                *head_end,
+                head_energy,
+                scan,
+                first,
+                piece,
+            );
+        });
+    }
+
+    fn finish(self) -> (metrics::WeightedMetricsScan, f64) {
+        let Self {
+            stream,
+            constant,
+            mean,
+            skip,
+            head_end,
+            mut head_energy,
+            mut scan,
+        } = self;
+        stream.finish(&mut |first, piece| {
+            take_weighted(
+                &constant,
+                mean,
+                skip,
+                head_end,
+                &mut head_energy,
+                &mut scan,
+                first,
+                piece,
+            );
+        });
+        (scan, head_energy)
+    }
+}
+
+/// A piece of a weighted segment, from its sample `first`: the mean's response
+/// removed, then what lies past the skip counted (its share before `head_end` is
+/// the transient window's energy).
+#[allow(clippy::too_many_arguments)]
+fn take_weighted(
+    constant: &ConstantResponse,
+    mean: f64,
+    skip: usize,
+    head_end: usize,
+    head_energy: &mut f64,
+    scan: &mut metrics::WeightedMetricsScan,
+    first: usize,
+    piece: &mut [f64],
+) {
+    constant.subtract(piece, first, mean);
+    let end = first + piece.len();
+    if end <= skip {
+        return;
+    }
+    let from = skip.saturating_sub(first);
+    let counted_piece = &piece[from..];
+    let counted_first = first + from;
+    if counted_first < head_end {
+        let n = (head_end - counted_first).min(counted_piece.len());
+        *head_energy += metrics::sum_of_squares(&counted_piece[..n]);
+    }
+    scan.push(counted_piece);
+}
+
+/// Pass 2 of [`assess_replay`]: every included segment weighted axis by axis from
+/// rest, its statistics added to `totals`.
+fn weigh_segments(
+    plan: &SegmentPlan,
+    source: &mut dyn Replay,
+    runs: &[Option<SegmentRun>],
+    filters: &[(Weighting, WeightingFilter)],
+    options: &AssessOptions,
+    totals: &mut [AxisTotals; 3],
+) -> Result<()> {
+    let mut first = 0;
+    let mut cursor = 0;
+    let mut buffers: [Vec<f64>; 3] = Default::default();
+    let mut active: Option<(usize, SegmentGrid<'_>, Vec<AxisRun<'_>>)> = None;
+    let close = |s: usize, axes: Vec<AxisRun<'_>>, totals: &mut [AxisTotals; 3]| -> Result<()> {
+        let (segment, run) = (
+            &plan.segments[s],
+            runs[s].as_ref().expect("only included segments run"),
+        );
+        let counted = segment.samples - run.skip;
+        let period = run.fs.period_s();
+        for ((axis, total), raw) in axes.into_iter().zip(totals.iter_mut()).zip(&run.raw) {
+            let head_n = axis.head_end - run.skip;
+            let (scan, head_energy) = axis.finish();
+            let m: WeightedMetrics = scan.finish()?;
+            total.raw_energy += raw.counted_sum_of_squares * period;
+            total.energy += m.sum_of_squares * period;
+            total.fourth += m.sum_of_fourth_powers * period;
+            total.peak = total.peak.max(m.peak_m_s2);
+            total.mtvv = match (total.mtvv, m.mtvv_m_s2) {
+                (Some(a), Some(b)) => Some(a.max(b)),
+                (a, b) => a.or(b),
+            };
+            let rest_n = counted - head_n;
+            if head_n > 0 && rest_n > 0 {
+                let rest_power = (m.sum_of_squares - head_energy) / rest_n as f64;
+                total.transient_excess += (head_energy - rest_power * head_n as f64) * period;
+            }
+        }
+        Ok(())
+    };
+    source.replay(Columns::All, &mut |piece| {
+        check_piece(&piece)?;
+        split_by_segment(plan, &mut cursor, first, piece, |s, offset, part| {
+            let Some(run) = &runs[s] else {
+                return Ok(());
+            };
+            let segment = &plan.segments[s];
+            if active.as_ref().is_none_or(|(a, _, _)| *a != s) {
+                if let Some((previous, _, axes)) = active.take() {
+                    close(previous, axes, totals)?;
+                }
+                let counted = segment.samples - run.skip;
+                let head =
+                    ((TRANSIENT_WINDOW_FRACTION_MAX * counted as f64) as usize).min(usize::MAX / 2);
+                let mut axes = Vec::with_capacity(3);
+                for (filter_index, raw) in run.filter_of_axis.iter().zip(&run.raw) {
+                    let filter = &filters[*filter_index].1;
+                    let settling = (filter.settling_time_s() * run.fs.hz()).ceil() as usize;
+                    axes.push(AxisRun {
+                        stream: filter.stream(segment.samples),
+                        constant: ConstantResponse::new(filter, segment.samples),
+                        mean: raw.mean(),
+                        skip: run.skip,
+                        head_end: run.skip + settling.min(head),
+                        head_energy: 0.0,
+                        scan: metrics::WeightedMetricsScan::new(
+                            run.fs,
+                            options.integration_time_s,
+                            options.running_rms,
+                        )?,
+                    });
+                }
+                debug_assert_eq!(offset, 0, "a segment is entered at its first sample");
+                active = Some((s, SegmentGrid::new(segment), axes));
+            }
+            let (_, grid, axes) = active.as_mut().expect("set above");
+            let values = on_grid(grid, part, &mut buffers, segment.repaired())?;
+            for (axis, values) in axes.iter_mut().zip(values) {
+                axis.push(values);
+            }
+            Ok(())
+        })?;
+        first += piece.len();
+        Ok(())
+    })?;
+    if let Some((s, _, axes)) = active.take() {
+        close(s, axes, totals)?;
+    }
+    Ok(())
+}
+
+/// [`filter_for`], as an index into `filters`.
+fn filter_index(
+    filters: &mut Vec<(Weighting, WeightingFilter)>,
+    weighting: Weighting,
+    fs: SampleRate,
+) -> Result<usize> {
+    let found = filters.iter().position(|(w, f)| {
+        *w == weighting && (f.sample_rate().hz() / fs.hz() - 1.0).abs() <= FILTER_REUSE_REL
+    });
+    match found {
+        Some(i) => Ok(i),
+        None => {
+            filters.push((weighting, WeightingFilter::new(weighting, fs)?));
+            Ok(filters.len() - 1)
+        }
+    }
+}
 
 /// The filter of `weighting` for `fs`: one built before at a rate within
 /// [`FILTER_REUSE_REL`], else a new one.

@@ -232,23 +232,29 @@ impl WeightingFilter {
     /// order, the pieces covering 0 … len−1 (at most one overlap-save block each,
     /// ≈ 7000 samples for Wh at 1 kHz). `sink` may modify a piece in place; it is
     /// scratch.
-    pub(crate) fn apply_in_pieces(&self, samples: &[f64], sink: impl FnMut(usize, &mut [f64])) {
-        if samples.is_empty() {
-            return;
-        }
+    pub(crate) fn apply_in_pieces(&self, samples: &[f64], mut sink: impl FnMut(usize, &mut [f64])) {
+        let mut stream = self.stream(samples.len());
+        stream.push(samples, &mut sink);
+        stream.finish(&mut sink);
+    }
+
+    /// A weighting of a record of `len` samples that arrive in pieces of any size
+    /// ([`WeightedStream::push`]): the same blocks as [`Self::apply_in_pieces`] of the
+    /// whole record, hence the same output bit for bit, holding at most about one
+    /// overlap-save block of input whatever the record's length.
+    pub(crate) fn stream(&self, len: usize) -> WeightedStream<'_> {
+        let mut convolver = ConvolverRef::Designed(&self.convolver);
         // Taps whose delay exceeds the record never meet a sample.
-        let useful = self.taps.len().min(self.anticausal + samples.len());
-        let needed_block = (samples.len() + useful - 1).next_power_of_two();
-        if useful < self.taps.len() || needed_block < self.convolver.block_len {
+        let useful = self.taps.len().min(self.anticausal + len);
+        let needed_block = (len + useful).saturating_sub(1).next_power_of_two();
+        if len > 0 && (useful < self.taps.len() || needed_block < self.convolver.block_len) {
             let block_len = best_block_len(useful).min(needed_block.max(2));
             let mut planner = RealFftPlanner::<f64>::new();
             if let Ok(short) = Convolver::new(&mut planner, &self.taps[..useful], block_len) {
-                short.convolve_pieces(samples, self.anticausal, sink);
-                return;
+                convolver = ConvolverRef::Short(Box::new(short));
             }
         }
-        self.convolver
-            .convolve_pieces(samples, self.anticausal, sink);
+        WeightedStream::new(convolver, len, self.anticausal)
     }
 
     /// The weighting this filter realises.
@@ -453,45 +459,6 @@ impl Convolver {
         })
     }
 
-    /// y[n] = z[n + shift], z = taps ∗ x (full linear convolution), n = 0 … len−1,
-    /// handed to `sink(n0, y[n0 … n0 + count))` one block at a time, in order.
-    fn convolve_pieces(
-        &self,
-        samples: &[f64],
-        shift: usize,
-        mut sink: impl FnMut(usize, &mut [f64]),
-    ) {
-        let len = samples.len();
-        let n_fft = self.block_len;
-        let half = n_fft / 2;
-        let history = self.taps_len - 1;
-        let valid = n_fft - history;
-        let zero = Complex64::new(0.0, 0.0);
-        let mut block = vec![zero; half];
-        let mut piece = vec![0.0; valid.min(len)];
-        let mut scratch = vec![
-            zero;
-            self.forward
-                .get_inplace_scratch_len()
-                .max(self.inverse.get_inplace_scratch_len())
-        ];
-        // Block b produces z[z0 … z0 + valid) from x[z0 − history … z0 − history + n_fft).
-        let mut z0 = shift;
-        while z0 < shift + len {
-            let start = z0 as isize - history as isize;
-            fill_packed(&mut block, samples, start);
-            self.forward.process_with_scratch(&mut block, &mut scratch);
-            self.combine(&mut block);
-            self.inverse.process_with_scratch(&mut block, &mut scratch);
-            let first_out = z0 - shift;
-            let count = valid.min(len - first_out);
-            let piece = &mut piece[..count];
-            unpack(&block, history, piece);
-            sink(first_out, piece);
-            z0 += valid;
-        }
-    }
-
     /// Z'[k] = A[k] Z[k] + B[k] conj Z[−k], in place, pair by pair (k, N/2 − k).
     fn combine(&self, block: &mut [Complex64]) {
         let half = block.len();
@@ -513,6 +480,157 @@ impl Convolver {
             let v = block[k];
             block[k] = c[k].0 * v + c[k].1 * v.conj();
         }
+    }
+}
+
+/// The filter's own convolver, or one designed for a record shorter than its block.
+enum ConvolverRef<'f> {
+    Designed(&'f Convolver),
+    Short(Box<Convolver>),
+}
+
+impl std::ops::Deref for ConvolverRef<'_> {
+    type Target = Convolver;
+    fn deref(&self) -> &Convolver {
+        match self {
+            Self::Designed(c) => c,
+            Self::Short(c) => c,
+        }
+    }
+}
+
+/// Overlap-save of a record of known length whose samples arrive in pieces:
+/// y[n] = z[n + shift], z = taps ∗ x (full linear convolution), n = 0 … len−1,
+/// handed to `sink(n0, y[n0 … n0 + count))` one block at a time, in order.
+///
+/// Block b produces z[z0 … z0 + valid) from x[z0 − history … z0 − history + N),
+/// z0 = shift + b·valid, zeros outside 0 … len−1: the blocks, and so the output,
+/// do not depend on how the input was cut. Only the input the next block still
+/// needs is kept (at most N samples beyond the piece being pushed).
+pub(crate) struct WeightedStream<'f> {
+    convolver: ConvolverRef<'f>,
+    len: usize,
+    shift: usize,
+    /// x[kept_from … received).
+    kept: Vec<f64>,
+    kept_from: usize,
+    received: usize,
+    /// z0 of the next block.
+    z0: usize,
+    block: Vec<Complex64>,
+    window: Vec<f64>,
+    piece: Vec<f64>,
+    scratch: Vec<Complex64>,
+}
+
+impl<'f> WeightedStream<'f> {
+    fn new(convolver: ConvolverRef<'f>, len: usize, shift: usize) -> Self {
+        let n_fft = convolver.block_len;
+        let valid = n_fft - (convolver.taps_len - 1);
+        let zero = Complex64::new(0.0, 0.0);
+        let scratch_len = convolver
+            .forward
+            .get_inplace_scratch_len()
+            .max(convolver.inverse.get_inplace_scratch_len());
+        Self {
+            len,
+            shift,
+            kept: Vec::new(),
+            kept_from: 0,
+            received: 0,
+            z0: shift,
+            block: vec![zero; n_fft / 2],
+            window: Vec::new(),
+            piece: vec![0.0; valid.min(len)],
+            scratch: vec![zero; scratch_len],
+            convolver,
+        }
+    }
+
+    /// The next `samples` of the record (beyond its length they are ignored);
+    /// every block they complete goes to `sink`.
+    pub(crate) fn push(&mut self, samples: &[f64], sink: &mut impl FnMut(usize, &mut [f64])) {
+        let samples = &samples[..samples.len().min(self.len - self.received)];
+        let history = self.convolver.taps_len - 1;
+        let n_fft = self.convolver.block_len;
+        let valid = n_fft - history;
+        let available = self.received + samples.len();
+        while self.z0 < self.shift + self.len {
+            let start = self.z0 as isize - history as isize;
+            let end = (start + n_fft as isize).min(self.len as isize).max(0) as usize;
+            if end > available {
+                break;
+            }
+            if start >= self.received as isize {
+                // The whole window is in the new piece (or past the record's end).
+                fill_packed(&mut self.block, samples, start - self.received as isize);
+            } else {
+                self.fill_window(start, samples);
+                fill_packed(&mut self.block, &self.window, 0);
+            }
+            self.emit(valid, sink);
+        }
+        // Keep what the next block reads: x[max(0, z0 − history) … available).
+        let next_start = (self.z0 as isize - history as isize).max(0) as usize;
+        let keep_from = next_start.min(available);
+        if keep_from >= self.received {
+            self.kept.clear();
+            self.kept
+                .extend_from_slice(&samples[keep_from - self.received..]);
+        } else {
+            self.kept.drain(..keep_from - self.kept_from);
+            self.kept.extend_from_slice(samples);
+        }
+        self.kept_from = keep_from;
+        self.received = available;
+    }
+
+    /// The blocks left once every sample was pushed (missing samples count as zeros).
+    pub(crate) fn finish(mut self, sink: &mut impl FnMut(usize, &mut [f64])) {
+        let missing = self.len - self.received;
+        if missing > 0 {
+            self.push(&vec![0.0; missing], sink);
+        }
+        self.push(&[], sink);
+    }
+
+    /// `window` = x[start … start + N) from the kept samples and `fresh` (which
+    /// follow them), zeros outside the record.
+    fn fill_window(&mut self, start: isize, fresh: &[f64]) {
+        let n_fft = self.convolver.block_len;
+        self.window.clear();
+        self.window.resize(n_fft, 0.0);
+        for (j, w) in self.window.iter_mut().enumerate() {
+            let i = start + j as isize;
+            if i < 0 || i as usize >= self.len {
+                continue;
+            }
+            let i = i as usize;
+            *w = if i < self.received {
+                self.kept[i - self.kept_from]
+            } else if i - self.received < fresh.len() {
+                fresh[i - self.received]
+            } else {
+                0.0
+            };
+        }
+    }
+
+    /// Convolves the packed block and hands its valid part to `sink`.
+    fn emit(&mut self, valid: usize, sink: &mut impl FnMut(usize, &mut [f64])) {
+        let history = self.convolver.taps_len - 1;
+        let c = &*self.convolver;
+        c.forward
+            .process_with_scratch(&mut self.block, &mut self.scratch);
+        c.combine(&mut self.block);
+        c.inverse
+            .process_with_scratch(&mut self.block, &mut self.scratch);
+        let first_out = self.z0 - self.shift;
+        let count = valid.min(self.len - first_out);
+        let piece = &mut self.piece[..count];
+        unpack(&self.block, history, piece);
+        sink(first_out, piece);
+        self.z0 += valid;
     }
 }
 

@@ -1,0 +1,196 @@
+//! Records read piece by piece, from their first sample, as often as an analysis
+//! needs: the way a stored stream of any length is analysed in bounded memory.
+//!
+//! A [`Replay`] hands out consecutive [`Piece`]s of one record (a stored stream
+//! decodes one chunk at a time; [`InMemory`] cuts slices). The streaming analyses
+//! ([`crate::timebase::plan_replay`], [`crate::exposure::assess_replay`]) make a
+//! few passes over it and hold only their state between pieces, so their memory
+//! does not grow with the record. The whole-record functions are the same passes
+//! over one in-memory piece: a record cut in pieces gives the same results, to
+//! the rounding of the sums that cross a cut.
+
+use crate::exposure::ClippingCount;
+use crate::{Error, Result};
+
+/// Consecutive samples of a record: times (s) and the three axes (m/s²), all of
+/// one length, except that `t_s` is empty for an untimed record and the axes are
+/// empty in a [`Columns::Times`] pass.
+#[derive(Debug, Clone, Copy)]
+pub struct Piece<'a> {
+    /// Sample times, s.
+    pub t_s: &'a [f64],
+    /// x, y, z, m/s².
+    pub axes: [&'a [f64]; 3],
+}
+
+impl Piece<'_> {
+    /// Samples in the piece.
+    pub fn len(&self) -> usize {
+        self.t_s.len().max(self.axes[0].len())
+    }
+
+    /// Whether the piece holds no sample.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// What a pass reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Columns {
+    /// The times only (a source may hand out the axes too, or leave them empty).
+    Times,
+    /// Times and axes.
+    All,
+}
+
+/// A record that can be read again from its first sample, in pieces.
+pub trait Replay {
+    /// Samples in the record.
+    fn len(&self) -> usize;
+
+    /// Whether the record has no sample.
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Calls `visit` on consecutive pieces covering the whole record, in order.
+    ///
+    /// # Errors
+    /// [`Error::Source`] when the record cannot be read; whatever `visit` returns.
+    fn replay(
+        &mut self,
+        columns: Columns,
+        visit: &mut dyn FnMut(Piece<'_>) -> Result<()>,
+    ) -> Result<()>;
+
+    /// The samples at the sensor's range, counted by the source on the values as
+    /// the sensor gave them (before a calibration the source applies), once a
+    /// [`Columns::All`] replay has completed; `None` when it does not count.
+    fn clipping(&self) -> Option<ClippingCount> {
+        None
+    }
+}
+
+/// A record already in memory, handed out in pieces of `piece_len` samples (all
+/// of it at once by default).
+#[derive(Debug, Clone, Copy)]
+pub struct InMemory<'a> {
+    t_s: &'a [f64],
+    axes: [&'a [f64]; 3],
+    piece_len: usize,
+}
+
+impl<'a> InMemory<'a> {
+    /// A timed record.
+    ///
+    /// # Errors
+    /// [`Error::DimensionMismatch`] when the columns' lengths differ.
+    pub fn new(t_s: &'a [f64], axes: [&'a [f64]; 3]) -> Result<Self> {
+        let n = t_s.len();
+        for (a, name) in axes.iter().zip(["x", "y", "z"]) {
+            if a.len() != n {
+                return Err(Error::DimensionMismatch {
+                    parameter: name.into(),
+                    expected: format!("{n} samples, as t_s"),
+                    got: format!("{} samples", a.len()),
+                });
+            }
+        }
+        Ok(Self {
+            t_s,
+            axes,
+            piece_len: usize::MAX,
+        })
+    }
+
+    /// A record without times (its plan comes from elsewhere).
+    pub fn untimed(axes: [&'a [f64]; 3]) -> Self {
+        Self {
+            t_s: &[],
+            axes,
+            piece_len: usize::MAX,
+        }
+    }
+
+    /// The times only.
+    pub fn times(t_s: &'a [f64]) -> Self {
+        Self {
+            t_s,
+            axes: [&[], &[], &[]],
+            piece_len: usize::MAX,
+        }
+    }
+
+    /// The same record handed out `piece_len` samples at a time (at least 1).
+    pub fn in_pieces_of(self, piece_len: usize) -> Self {
+        Self {
+            piece_len: piece_len.max(1),
+            ..self
+        }
+    }
+}
+
+impl Replay for InMemory<'_> {
+    fn len(&self) -> usize {
+        self.t_s
+            .len()
+            .max(self.axes.iter().map(|a| a.len()).min().unwrap_or(0))
+    }
+
+    fn replay(
+        &mut self,
+        columns: Columns,
+        visit: &mut dyn FnMut(Piece<'_>) -> Result<()>,
+    ) -> Result<()> {
+        let n = self.len();
+        let mut start = 0;
+        while start < n {
+            let end = start.saturating_add(self.piece_len).min(n);
+            let t_s = if self.t_s.is_empty() {
+                self.t_s
+            } else {
+                &self.t_s[start..end]
+            };
+            let axes = match columns {
+                Columns::Times if !self.t_s.is_empty() => [&[][..]; 3],
+                _ => self
+                    .axes
+                    .map(|a| if a.is_empty() { a } else { &a[start..end] }),
+            };
+            visit(Piece { t_s, axes })?;
+            start = end;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pieces_cover_the_record_in_order() {
+        let t: Vec<f64> = (0..10).map(f64::from).collect();
+        let x: Vec<f64> = t.iter().map(|v| 2.0 * v).collect();
+        let mut source = InMemory::new(&t, [&x, &x, &x]).unwrap().in_pieces_of(3);
+        let mut seen = Vec::new();
+        source
+            .replay(Columns::All, &mut |p| {
+                assert_eq!(p.t_s.len(), p.axes[0].len());
+                seen.extend_from_slice(p.axes[0]);
+                Ok(())
+            })
+            .unwrap();
+        assert_eq!(seen, x);
+        let mut lens = Vec::new();
+        source
+            .replay(Columns::Times, &mut |p| {
+                lens.push(p.len());
+                Ok(())
+            })
+            .unwrap();
+        assert_eq!(lens, [3, 3, 3, 1]);
+        assert!(InMemory::new(&t, [&x, &x, &x[..4]]).is_err());
+    }
+}
