@@ -349,12 +349,28 @@ const EXACT_MEDIAN_DISTINCT: usize = 1 << 16;
 /// Stretches whose median is refined in one pass (each holds 2^16 counts).
 const REFINED_STRETCHES_PER_PASS: usize = 16;
 
+/// Slots of the direct-mapped cache in front of [`IntervalCounts`]' map: a clock's
+/// intervals take a handful of values, counted here without hashing.
+const INTERVAL_CACHE_SLOTS: usize = 64;
+
 /// The positive intervals of one stretch, counted by value while few are distinct.
-#[derive(Default)]
 struct IntervalCounts {
+    /// (bit pattern, count); count 0 marks an empty slot.
+    cache: [(u64, u64); INTERVAL_CACHE_SLOTS],
     counts: std::collections::HashMap<u64, u64>,
     total: u64,
     overflowed: bool,
+}
+
+impl Default for IntervalCounts {
+    fn default() -> Self {
+        Self {
+            cache: [(0, 0); INTERVAL_CACHE_SLOTS],
+            counts: Default::default(),
+            total: 0,
+            overflowed: false,
+        }
+    }
 }
 
 impl IntervalCounts {
@@ -363,7 +379,18 @@ impl IntervalCounts {
         if self.overflowed {
             return;
         }
-        *self.counts.entry(d.to_bits()).or_insert(0) += 1;
+        let bits = d.to_bits();
+        let slot = &mut self.cache[((bits ^ (bits >> 29)) as usize) % INTERVAL_CACHE_SLOTS];
+        if slot.0 == bits || slot.1 == 0 {
+            *slot = (bits, slot.1 + 1);
+            return;
+        }
+        let (evicted, count) = std::mem::replace(slot, (bits, 1));
+        self.add(evicted, count);
+    }
+
+    fn add(&mut self, bits: u64, count: u64) {
+        *self.counts.entry(bits).or_insert(0) += count;
         if self.counts.len() > EXACT_MEDIAN_DISTINCT {
             self.overflowed = true;
             self.counts = Default::default();
@@ -372,7 +399,12 @@ impl IntervalCounts {
 
     /// The element of rank ⌊total / 2⌋ of the sorted intervals (`None`: none, or
     /// too many distinct values counted).
-    fn median(&self) -> Option<f64> {
+    fn median(&mut self) -> Option<f64> {
+        for (bits, count) in std::mem::replace(&mut self.cache, [(0, 0); INTERVAL_CACHE_SLOTS]) {
+            if count > 0 && !self.overflowed {
+                self.add(bits, count);
+            }
+        }
         if self.total == 0 || self.overflowed {
             return None;
         }
@@ -400,15 +432,16 @@ fn reset_stretches(source: &mut dyn Replay) -> Result<Vec<Stretch>> {
     let mut previous = f64::NAN;
     let mut close = |range: std::ops::Range<usize>,
                      cause,
-                     counts: &IntervalCounts,
+                     counts: &mut IntervalCounts,
                      stretches: &mut Vec<Stretch>| {
+        let median = counts.median();
         if counts.overflowed {
             overflowed.push((stretches.len(), counts.total));
         }
         stretches.push(Stretch {
             range,
             cause,
-            median: counts.median(),
+            median,
         });
     };
     let mut n = 0;
@@ -421,7 +454,7 @@ fn reset_stretches(source: &mut dyn Replay) -> Result<Vec<Stretch>> {
         }
         if i > 0 {
             if t < previous {
-                close(start..i, cause, &counts, &mut stretches);
+                close(start..i, cause, &mut counts, &mut stretches);
                 counts = IntervalCounts::default();
                 start = i;
                 cause = SegmentCause::ClockReset;
@@ -433,7 +466,7 @@ fn reset_stretches(source: &mut dyn Replay) -> Result<Vec<Stretch>> {
         n = i + 1;
         Ok(())
     })?;
-    close(start..n, cause, &counts, &mut stretches);
+    close(start..n, cause, &mut counts, &mut stretches);
     for group in overflowed.chunks(REFINED_STRETCHES_PER_PASS) {
         let medians = radix_medians(source, &stretches, group)?;
         for (&(s, _), m) in group.iter().zip(medians) {

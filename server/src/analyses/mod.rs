@@ -15,6 +15,8 @@ use serde::Serialize;
 use crate::domain::Calibration;
 use crate::store::SampleBlock;
 
+pub mod stored;
+
 /// Software version written into every stored result.
 pub const SOFTWARE_VERSION: &str = env!("CARGO_PKG_VERSION");
 
@@ -151,6 +153,48 @@ pub fn exposure(
         exposure_hours,
         &assess_options(m, choices),
     )
+}
+
+/// The exposure document of a stream read piece by piece ([`stored::StoredStream`]):
+/// the same plan and statistics as [`exposure`] of the whole measurement, in memory
+/// that does not grow with the stream. A stream of fewer than two samples is one
+/// segment at `nominal_hz`, as in [`Measurement::new`].
+///
+/// # Errors
+/// [`PlanError`]: the stored times cannot be planned (a failure of stored data),
+/// or the assessment's own errors.
+pub fn exposure_replay(
+    source: &mut dyn analysis::replay::Replay,
+    nominal_hz: f64,
+    kind: ExposureKind,
+    exposure_hours: f64,
+    choices: ExposureChoices,
+) -> Result<ExposureAssessment, PlanError> {
+    let plan = if source.len() >= 2 {
+        analysis::timebase::plan_replay(source).map_err(PlanError::Plan)?
+    } else {
+        SegmentPlan::uniform(
+            source.len(),
+            SampleRate::new(nominal_hz).map_err(PlanError::Plan)?.hz(),
+        )
+    };
+    let options = AssessOptions {
+        running_rms: choices.running_rms,
+        exclude_start_s: choices.exclude_start_s,
+        software_version: SOFTWARE_VERSION.into(),
+        ..Default::default()
+    };
+    analysis::exposure::assess_replay(&plan, source, kind, exposure_hours, &options)
+        .map_err(PlanError::Analysis)
+}
+
+/// Why a streamed analysis failed: its stored times, or the analysis itself.
+#[derive(Debug)]
+pub enum PlanError {
+    /// The stored samples cannot be segmented (frozen or non-finite times).
+    Plan(analysis::Error),
+    /// The analysis rejected its parameters or its input.
+    Analysis(analysis::Error),
 }
 
 /// The weighted running r.m.s. whose maximum is the exposure's MTVV (the report's chart).

@@ -79,6 +79,25 @@ impl StreamSamples {
         Ok(())
     }
 
+    /// The chunks the identity covers, to be read piece by piece by a streaming
+    /// analysis on the CPU pool (clipping counted against `range_m_s2`).
+    pub(crate) fn replay(
+        &self,
+        state: &AppState,
+        stream: &Stream,
+        range_m_s2: Option<f64>,
+    ) -> crate::analyses::stored::StoredStream {
+        crate::analyses::stored::StoredStream::new(
+            state.db.clone(),
+            tokio::runtime::Handle::current(),
+            self.stream_id,
+            self.content.chunks(),
+            usize::try_from(stream.sample_count).unwrap_or(0),
+            self.calibration.clone(),
+            range_m_s2,
+        )
+    }
+
     /// The samples decoded, segmented, checked for clipping against `range_m_s2`
     /// (raw values) and calibrated: CPU work, for the CPU pool, after
     /// [`StreamSamples::fetch`].
@@ -116,11 +135,60 @@ pub(crate) async fn cached<F>(
 where
     F: FnOnce(Measurement) -> Result<Value, ApiError> + Send + 'static,
 {
+    let mut whole = samples.clone();
+    let nominal = stream.sample_rate_hz;
+    stored_or_computed(state, stream, samples, kind, &parameters, async move {
+        whole.fetch(state).await?;
+        state
+            .run_cpu(move || {
+                let measurement = whole.measurement(nominal, range_m_s2)?;
+                compute(measurement)
+            })
+            .await?
+    })
+    .await
+}
+
+/// [`cached`] for an analysis that reads the stream piece by piece: `compute` gets
+/// the stored chunks as a [`crate::analyses::stored::StoredStream`] (clipping
+/// counted against `range_m_s2`) on the CPU pool, and never the whole stream.
+pub(crate) async fn cached_replay<F>(
+    state: &AppState,
+    stream: &Stream,
+    samples: &StreamSamples,
+    kind: &str,
+    parameters: Value,
+    range_m_s2: Option<f64>,
+    compute: F,
+) -> ApiResult<Value>
+where
+    F: FnOnce(&mut crate::analyses::stored::StoredStream, f64) -> Result<Value, ApiError>
+        + Send
+        + 'static,
+{
+    let mut source = samples.replay(state, stream, range_m_s2);
+    let nominal = stream.sample_rate_hz;
+    stored_or_computed(state, stream, samples, kind, &parameters, async move {
+        state.run_cpu(move || compute(&mut source, nominal)).await?
+    })
+    .await
+}
+
+/// The stored result under the key of (`kind`, `parameters`, the samples'
+/// identity), else `compute`'s, stored under it.
+async fn stored_or_computed(
+    state: &AppState,
+    stream: &Stream,
+    samples: &StreamSamples,
+    kind: &str,
+    parameters: &Value,
+    compute: impl std::future::Future<Output = ApiResult<Value>>,
+) -> ApiResult<Value> {
     let key = AnalysisKey {
         stream_id: Some(stream.id),
         session_id: None,
         kind,
-        parameters: &parameters,
+        parameters,
         input_hash: &samples.input_hash,
         software_version: SOFTWARE_VERSION,
     };
@@ -133,15 +201,7 @@ where
             "the stream holds no samples yet",
         ));
     }
-    let mut samples = samples.clone();
-    samples.fetch(state).await?;
-    let nominal = stream.sample_rate_hz;
-    let result = state
-        .run_cpu(move || {
-            let measurement = samples.measurement(nominal, range_m_s2)?;
-            compute(measurement)
-        })
-        .await??;
+    let result = compute.await?;
     Metrics::add(&state.metrics.analyses_computed, 1);
     db::analyses::store(&state.db, &key, &result).await?;
     Ok(result)
@@ -234,14 +294,20 @@ pub(crate) async fn exposure_document(
         "kind": kind, "exposure_hours": hours, "running_rms": choices.running_rms,
         "exclude_start_s": choices.exclude_start_s, "range_m_s2": range,
     });
-    cached(
+    cached_replay(
         state,
         stream,
         samples,
         "exposure",
         parameters,
         range,
-        move |m| to_value(analyses::exposure(&m, kind, hours, choices)?),
+        move |source, nominal_hz| match analyses::exposure_replay(
+            source, nominal_hz, kind, hours, choices,
+        ) {
+            Ok(doc) => to_value(doc),
+            Err(analyses::PlanError::Plan(e)) => Err(stored_data_error(e)),
+            Err(analyses::PlanError::Analysis(e)) => Err(e.into()),
+        },
     )
     .await
 }

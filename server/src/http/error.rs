@@ -285,6 +285,10 @@ fn sqlite_unique_matches(message: &str, constraint: &str, field: &str) -> bool {
 
 impl From<analysis::Error> for ApiError {
     fn from(e: analysis::Error) -> Self {
+        if let analysis::Error::Source { .. } = e {
+            // Stored samples that cannot be read: the server's failure, not the request's.
+            return Self::internal(e);
+        }
         Self::new(
             StatusCode::UNPROCESSABLE_ENTITY,
             "invalid_analysis_input",

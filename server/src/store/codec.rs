@@ -583,6 +583,21 @@ pub fn decode_chunk(bytes: &[u8]) -> Result<SampleBlock, CodecError> {
     })
 }
 
+/// The times of a chunk alone, as [`decode_chunk`] gives them: from the header
+/// for uniform time (no decompression), else from the whole chunk.
+///
+/// # Errors
+/// As [`decode_chunk`].
+pub fn decode_times(bytes: &[u8]) -> Result<Vec<f64>, CodecError> {
+    let (header, _, _) = parse_header(bytes)?;
+    match header.time {
+        TimeEncoding::Uniform { dt_s } => {
+            Ok(time::uniform_times(header.t0_s, dt_s, header.samples))
+        }
+        _ => Ok(decode_chunk(bytes)?.t_s),
+    }
+}
+
 /// Splits a block into consecutive chunks of `samples_per_chunk` samples (the
 /// last one shorter) and encodes each, recording its time span.
 ///

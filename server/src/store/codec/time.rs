@@ -31,7 +31,7 @@ pub(super) fn read_time(
     n: usize,
 ) -> Result<Vec<f64>, CodecError> {
     match time {
-        TimeEncoding::Uniform { dt_s } => Ok((0..n).map(|i| uniform_time(t0_s, dt_s, i)).collect()),
+        TimeEncoding::Uniform { dt_s } => Ok(uniform_times(t0_s, dt_s, n)),
         TimeEncoding::Deltas => read_time_deltas(reader, t0_s, n),
         TimeEncoding::Exact => {
             let mut t_s = Vec::with_capacity(n);
@@ -43,6 +43,11 @@ pub(super) fn read_time(
             Ok(t_s)
         }
     }
+}
+
+/// t0 + i·dt for i = 0 … n−1.
+pub(super) fn uniform_times(t0_s: f64, dt_s: f64, n: usize) -> Vec<f64> {
+    (0..n).map(|i| uniform_time(t0_s, dt_s, i)).collect()
 }
 
 fn uniform_time(t0_s: f64, dt_s: f64, i: usize) -> f64 {
