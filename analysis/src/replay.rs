@@ -23,7 +23,7 @@ pub struct Piece<'a> {
     pub axes: [&'a [f64]; 3],
 }
 
-impl Piece<'_> {
+impl<'a> Piece<'a> {
     /// Samples in the piece.
     pub fn len(&self) -> usize {
         self.t_s.len().max(self.axes[0].len())
@@ -32,6 +32,15 @@ impl Piece<'_> {
     /// Whether the piece holds no sample.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
+    }
+
+    /// Samples `from .. to` of the piece (of each column that has them).
+    pub fn slice(&self, from: usize, to: usize) -> Piece<'a> {
+        let cut = |c: &'a [f64]| if c.is_empty() { c } else { &c[from..to] };
+        Piece {
+            t_s: cut(self.t_s),
+            axes: self.axes.map(cut),
+        }
     }
 }
 

@@ -196,3 +196,60 @@ fn a_record_shorter_than_its_plan_is_an_error() {
     .unwrap_err();
     assert!(err.to_string().contains("as planned"), "{err}");
 }
+
+#[test]
+fn a_spectrum_streamed_piece_by_piece_is_the_welch_estimate_of_the_whole_segments() {
+    use analysis::signal::Triaxial;
+    use analysis::spectrum::{SpectrumPlanner, WelchConfig, welch_over_segments, welch_triaxial};
+    use analysis::units::SampleRate;
+
+    let (t, axes) = damaged_capture();
+    let plan = plan_segments(&t).unwrap();
+    let config = WelchConfig::hann(1024);
+    // The reference: each long enough segment gridded whole, its Welch PSDs
+    // averaged with the others by their segment counts.
+    let rate = plan.longest().unwrap().sample_rate_hz;
+    let mut planner = SpectrumPlanner::new();
+    let mut want: Option<Vec<(Vec<f64>, usize)>> = None;
+    for s in &plan.segments {
+        if s.samples < 1024 || (s.sample_rate_hz / rate - 1.0).abs() > 0.01 {
+            continue;
+        }
+        let record = Triaxial::new(
+            s.gridded(&axes[0]).unwrap(),
+            s.gridded(&axes[1]).unwrap(),
+            s.gridded(&axes[2]).unwrap(),
+            SampleRate::new(s.sample_rate_hz).unwrap(),
+        )
+        .unwrap();
+        let psds = welch_triaxial(&mut planner, &record, &config).unwrap();
+        want = Some(match want {
+            None => psds
+                .into_iter()
+                .map(|p| (p.psd_m2_s4_hz, p.segments))
+                .collect(),
+            Some(mut acc) => {
+                for ((a, na), p) in acc.iter_mut().zip(psds) {
+                    let (n1, n2) = (*na as f64, p.segments as f64);
+                    for (v, w) in a.iter_mut().zip(&p.psd_m2_s4_hz) {
+                        *v = (*v * n1 + w * n2) / (n1 + n2);
+                    }
+                    *na += p.segments;
+                }
+                acc
+            }
+        });
+    }
+    let want = want.unwrap();
+    assert!(want[0].1 > 60, "{} Welch segments", want[0].1);
+    for cut in CUTS {
+        let mut source = InMemory::new(&t, axes_of(&axes)).unwrap().in_pieces_of(cut);
+        let streamed_plan = plan_replay(&mut source).unwrap();
+        let (got_rate, got) = welch_over_segments(&streamed_plan, &mut source, &config).unwrap();
+        assert_eq!(got_rate, rate);
+        for (g, (w, n)) in got.iter().zip(&want) {
+            assert_eq!(g.segments, *n, "pieces of {cut}");
+            assert_eq!(&g.psd_m2_s4_hz, w, "pieces of {cut}");
+        }
+    }
+}

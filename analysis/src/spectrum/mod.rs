@@ -53,6 +53,7 @@ pub mod amplitude;
 pub mod cross;
 pub mod peaks;
 pub mod planner;
+pub mod segmented;
 pub mod third_octave;
 pub mod welch;
 pub mod window;
@@ -62,9 +63,10 @@ pub use cross::{CrossSpectrum, Transmissibility, cross_spectrum, transmissibilit
 pub use peaks::{SpectralPeak, find_peaks, local_maxima};
 pub use planner::SpectrumPlanner;
 pub use realfft::num_complex::Complex;
+pub use segmented::{SEGMENT_RATE_TOLERANCE_REL, welch_over_segments};
 pub use third_octave::{
     BandIntegration, NOMINAL_MANTISSAS, REFERENCE_FREQUENCY_HZ, ThirdOctaveBand, ThirdOctaveConfig,
     ThirdOctaveLevel, ThirdOctaveSpectrum, nominal_frequency_hz, third_octave, third_octave_bands,
 };
-pub use welch::{Psd, Spectrogram, WelchConfig, spectrogram, welch, welch_triaxial};
+pub use welch::{Psd, Spectrogram, WelchConfig, WelchStream, spectrogram, welch, welch_triaxial};
 pub use window::{Detrend, Window};

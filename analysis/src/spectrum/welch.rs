@@ -199,29 +199,146 @@ pub fn welch(
     sample_rate: SampleRate,
     config: &WelchConfig,
 ) -> Result<Psd> {
-    let segments = config.check_record("samples", samples)?;
-    let n = config.segment_len;
-    // Two segments per complex FFT (PairedPowerTransform): Σ_i |X_i[k]|² exactly,
-    // up to rounding.
-    let mut transform = PairedPowerTransform::new(planner, config.window, n, config.detrend);
-    for i in (0..segments).step_by(2) {
-        let second = (i + 1 < segments).then(|| config.segment(samples, i + 1));
-        transform.accumulate(config.segment(samples, i), second)?;
+    config.check_record("samples", samples)?;
+    let mut stream = WelchStream::new(planner, config, samples.len())?;
+    stream.push(samples)?;
+    stream.finish(sample_rate)
+}
+
+/// [`welch`] of a record of `len` samples that arrive in pieces of any size: the
+/// same segments in the same pairs, so the same result bit for bit, holding one
+/// pair of segments (`segment_len + step` samples) whatever the record's length.
+pub struct WelchStream {
+    config: WelchConfig,
+    transform: PairedPowerTransform,
+    segments: usize,
+    /// The next segment to accumulate (even: pairs go (0, 1), (2, 3), …).
+    next: usize,
+    /// Samples kept from `kept_from` on.
+    kept: Vec<f64>,
+    kept_from: usize,
+    received: usize,
+}
+
+impl WelchStream {
+    /// A Welch estimate of a record of `len` samples.
+    ///
+    /// # Errors
+    /// As [`WelchConfig::validate`]; [`Error::InsufficientData`] (`samples`) when
+    /// `len` is shorter than one segment.
+    pub fn new(planner: &mut SpectrumPlanner, config: &WelchConfig, len: usize) -> Result<Self> {
+        config.validate()?;
+        if len < config.segment_len {
+            return Err(Error::InsufficientData {
+                parameter: "samples".into(),
+                needed: config.segment_len,
+                got: len,
+            });
+        }
+        Ok(Self {
+            config: *config,
+            transform: PairedPowerTransform::new(
+                planner,
+                config.window,
+                config.segment_len,
+                config.detrend,
+            ),
+            segments: config.segment_count(len),
+            next: 0,
+            kept: Vec::new(),
+            kept_from: 0,
+            received: 0,
+        })
     }
-    let mut power = transform.segment_power_sums();
-    let (s1, s2) = window_sums(transform.window());
-    let scale = 1.0 / (sample_rate.hz() * s2 * segments as f64);
-    for (k, p) in power.iter_mut().enumerate() {
-        *p *= scale * one_sided_factor(k, n);
+
+    /// Segments the estimate averages.
+    pub fn segments(&self) -> usize {
+        self.segments
     }
-    Ok(Psd {
-        frequency_hz: bin_frequencies(n, sample_rate),
-        psd_m2_s4_hz: power,
-        df_hz: config.df_hz(sample_rate),
-        enbw_hz: sample_rate.hz() * s2 / (s1 * s1),
-        segments,
-        config: *config,
-    })
+
+    /// The next samples of the record; every pair of segments they complete is
+    /// transformed.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] (`samples`, the index in the record).
+    pub fn push(&mut self, samples: &[f64]) -> Result<()> {
+        if let Some(i) = samples.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                parameter: "samples".into(),
+                index: self.received + i,
+            });
+        }
+        let (len, step) = (self.config.segment_len, self.config.step());
+        let available = self.received + samples.len();
+        let whole_in_new = |start: usize| start >= self.received;
+        while self.next < self.segments {
+            let pair = self.next + 1 < self.segments;
+            let last = if pair { self.next + 1 } else { self.next };
+            if last * step + len > available {
+                break;
+            }
+            let (a0, b0) = (self.next * step, (self.next + 1) * step);
+            if whole_in_new(a0) {
+                let a = &samples[a0 - self.received..a0 - self.received + len];
+                let b = pair.then(|| &samples[b0 - self.received..b0 - self.received + len]);
+                self.transform.accumulate(a, b)?;
+            } else {
+                // The pair starts in the kept samples: join them with the new ones.
+                let end = (last * step + len).min(available);
+                self.kept
+                    .extend_from_slice(&samples[..end.max(self.received) - self.received]);
+                let at = |start: usize| start - self.kept_from;
+                let a = &self.kept[at(a0)..at(a0) + len];
+                let b = pair.then(|| &self.kept[at(b0)..at(b0) + len]);
+                self.transform.accumulate(a, b)?;
+                self.kept.truncate(self.received - self.kept_from);
+            }
+            self.next += 2;
+        }
+        // Keep what the next pair reads.
+        let keep_from = (self.next * step).min(available);
+        if keep_from >= self.received {
+            self.kept.clear();
+            self.kept
+                .extend_from_slice(&samples[keep_from - self.received..]);
+        } else {
+            self.kept.drain(..keep_from - self.kept_from);
+            self.kept.extend_from_slice(samples);
+        }
+        self.kept_from = keep_from;
+        self.received = available;
+        Ok(())
+    }
+
+    /// The estimate, once every sample was pushed.
+    ///
+    /// # Errors
+    /// [`Error::InsufficientData`] (`samples`) when fewer samples came than
+    /// the segments need.
+    pub fn finish(self, sample_rate: SampleRate) -> Result<Psd> {
+        if self.next < self.segments {
+            return Err(Error::InsufficientData {
+                parameter: "samples".into(),
+                needed: self.segments * self.config.step() + self.config.overlap_len,
+                got: self.received,
+            });
+        }
+        let n = self.config.segment_len;
+        let mut power = self.transform.segment_power_sums();
+        let (s1, s2) = window_sums(self.transform.window());
+        let scale = 1.0 / (sample_rate.hz() * s2 * self.segments as f64);
+        for (k, p) in power.iter_mut().enumerate() {
+            *p *= scale * one_sided_factor(k, n);
+        }
+        Ok(Psd {
+            frequency_hz: bin_frequencies(n, sample_rate),
+            psd_m2_s4_hz: power,
+            df_hz: self.config.df_hz(sample_rate),
+            enbw_hz: sample_rate.hz() * s2 / (s1 * s1),
+            segments: self.segments,
+            config: self.config,
+        })
+    }
 }
 
 /// [`welch`] on the x, y and z axes of a triaxial record with one planner (the FFT

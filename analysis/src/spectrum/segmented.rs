@@ -1,0 +1,138 @@
+//! Welch spectra of a segmented record ([`crate::timebase`]) read piece by piece.
+
+use super::planner::SpectrumPlanner;
+use super::welch::{Psd, WelchConfig, WelchStream};
+use crate::replay::{Columns, Replay};
+use crate::timebase::{SegmentGrid, SegmentPlan};
+use crate::units::SampleRate;
+use crate::{Error, Result};
+
+/// Relative rate difference within which a segment's spectrum joins the average.
+pub const SEGMENT_RATE_TOLERANCE_REL: f64 = 0.01;
+
+/// Welch PSDs of x, y, z averaged over the segments of `plan` that hold at least
+/// one Welch segment and whose rate is within [`SEGMENT_RATE_TOLERANCE_REL`] of
+/// the longest one's: each segment on its grid, its PSD weighted by its count of
+/// averaged Welch segments, so the result is the Welch estimate over all of them
+/// (no Welch segment spans a gap). One pass over `source`, holding one pair of
+/// Welch segments per axis. Returns the longest segment's rate and the PSDs.
+///
+/// # Errors
+/// [`Error::InsufficientData`] (`segment_len`) when no segment is long enough;
+/// the configuration's, the grid's and the source's errors.
+pub fn welch_over_segments(
+    plan: &SegmentPlan,
+    source: &mut dyn Replay,
+    config: &WelchConfig,
+) -> Result<(f64, [Psd; 3])> {
+    config.validate()?;
+    let longest = plan.longest().ok_or(Error::InsufficientData {
+        parameter: "segment_len".into(),
+        needed: config.segment_len,
+        got: 0,
+    })?;
+    let rate = longest.sample_rate_hz;
+    let used: Vec<bool> = plan
+        .segments
+        .iter()
+        .map(|s| {
+            s.samples >= config.segment_len
+                && (s.sample_rate_hz / rate - 1.0).abs() <= SEGMENT_RATE_TOLERANCE_REL
+        })
+        .collect();
+    if !used.iter().any(|u| *u) {
+        return Err(Error::InsufficientData {
+            parameter: "segment_len".into(),
+            needed: config.segment_len,
+            got: longest.samples,
+        });
+    }
+    let mut planner = SpectrumPlanner::new();
+    let mut total: Option<[Psd; 3]> = None;
+    let mut active: Option<(usize, SegmentGrid<'_>, Vec<WelchStream>)> = None;
+    let mut buffers: [Vec<f64>; 3] = Default::default();
+    let add = |s: usize, streams: Vec<WelchStream>, total: &mut Option<[Psd; 3]>| -> Result<()> {
+        let fs = SampleRate::new(plan.segments[s].sample_rate_hz)?;
+        let mut psds = Vec::with_capacity(3);
+        for (stream, name) in streams.into_iter().zip(["x", "y", "z"]) {
+            psds.push(
+                stream
+                    .finish(fs)
+                    .map_err(|e| super::welch::rename_samples(e, name))?,
+            );
+        }
+        let psds: [Psd; 3] = psds
+            .try_into()
+            .map_err(|_| Error::invalid("record", "internal: three axes"))?;
+        *total = Some(match total.take() {
+            None => psds,
+            Some(mut acc) => {
+                for (a, p) in acc.iter_mut().zip(psds) {
+                    let (na, np) = (a.segments as f64, p.segments as f64);
+                    for (v, w) in a.psd_m2_s4_hz.iter_mut().zip(&p.psd_m2_s4_hz) {
+                        *v = (*v * na + w * np) / (na + np);
+                    }
+                    a.segments += p.segments;
+                }
+                acc
+            }
+        });
+        Ok(())
+    };
+    let mut first = 0;
+    let mut cursor = 0;
+    source.replay(Columns::All, &mut |piece| {
+        let end = first + piece.len();
+        let mut at = first;
+        while at < end && cursor < plan.segments.len() {
+            let segment = &plan.segments[cursor];
+            if at >= segment.end_index {
+                cursor += 1;
+                continue;
+            }
+            let to = end.min(segment.end_index);
+            let part = piece.slice(at - first, to - first);
+            let s = cursor;
+            at = to;
+            if !used[s] {
+                continue;
+            }
+            if active.as_ref().is_none_or(|(i, _, _)| *i != s) {
+                if let Some((previous, _, streams)) = active.take() {
+                    add(previous, streams, &mut total)?;
+                }
+                let mut streams = Vec::with_capacity(3);
+                for _ in 0..3 {
+                    streams.push(WelchStream::new(&mut planner, config, segment.samples)?);
+                }
+                active = Some((s, SegmentGrid::new(segment), streams));
+            }
+            let (_, grid, streams) = active.as_mut().expect("set above");
+            let values: [&[f64]; 3] = if segment.repaired() {
+                for b in buffers.iter_mut() {
+                    b.clear();
+                }
+                grid.push(part.t_s, &part.axes, &mut buffers)?;
+                [&buffers[0][..], &buffers[1][..], &buffers[2][..]]
+            } else {
+                part.axes
+            };
+            for ((stream, values), name) in streams.iter_mut().zip(values).zip(["x", "y", "z"]) {
+                stream
+                    .push(values)
+                    .map_err(|e| super::welch::rename_samples(e, name))?;
+            }
+        }
+        first = end;
+        Ok(())
+    })?;
+    if let Some((s, _, streams)) = active.take() {
+        add(s, streams, &mut total)?;
+    }
+    let total = total.ok_or(Error::InsufficientData {
+        parameter: "segment_len".into(),
+        needed: config.segment_len,
+        got: longest.samples,
+    })?;
+    Ok((rate, total))
+}
