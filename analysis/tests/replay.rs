@@ -253,3 +253,31 @@ fn a_spectrum_streamed_piece_by_piece_is_the_welch_estimate_of_the_whole_segment
         }
     }
 }
+
+#[test]
+fn long_segments_weighed_axis_by_axis_in_parallel_give_the_same_exposure() {
+    // Two segments of 100 s at 1 kHz (more samples than one parallel batch).
+    let mut noise = Noise(11);
+    let mut t = Vec::new();
+    let mut axes: [Vec<f64>; 3] = Default::default();
+    for (start, n) in [(0.0, 100_000), (104.0, 100_000)] {
+        for i in 0..n {
+            let ti = start + i as f64 / 1000.0;
+            t.push(ti);
+            axes[0].push(2.0 * (TAU * 40.0 * ti).sin() + 0.1 * noise.next());
+            axes[1].push((TAU * 125.0 * ti).sin() + 0.1 * noise.next());
+            axes[2].push(9.80665 + 0.5 * (TAU * 16.0 * ti).sin());
+        }
+    }
+    let plan = plan_segments(&t).unwrap();
+    assert_eq!(plan.segments.len(), 2);
+    let options = AssessOptions::default();
+    let whole =
+        assess_segments(&plan, axes_of(&axes), ExposureKind::HandArm, 8.0, &options).unwrap();
+    for cut in [1, 4096, 65_537] {
+        let mut source = InMemory::new(&t, axes_of(&axes)).unwrap().in_pieces_of(cut);
+        let streamed =
+            assess_replay(&plan, &mut source, ExposureKind::HandArm, 8.0, &options).unwrap();
+        assert_same(&streamed, &whole, &format!("pieces of {cut}"));
+    }
+}

@@ -1001,6 +1001,8 @@ fn weigh_segments(
     let mut cursor = 0;
     let mut buffers: [Vec<f64>; 3] = Default::default();
     let mut active: Option<(usize, SegmentGrid<'_>, Vec<AxisRun<'_>>)> = None;
+    // Small pieces (a stored chunk) gathered until there are enough to weigh in parallel.
+    let mut pending: [Vec<f64>; 3] = Default::default();
     let close = |s: usize, axes: Vec<AxisRun<'_>>, totals: &mut [AxisTotals; 3]| -> Result<()> {
         let (segment, run) = (
             &plan.segments[s],
@@ -1036,7 +1038,8 @@ fn weigh_segments(
             };
             let segment = &plan.segments[s];
             if active.as_ref().is_none_or(|(a, _, _)| *a != s) {
-                if let Some((previous, _, axes)) = active.take() {
+                if let Some((previous, _, mut axes)) = active.take() {
+                    flush(&mut axes, &mut pending);
                     close(previous, axes, totals)?;
                 }
                 let counted = segment.samples - run.skip;
@@ -1065,18 +1068,60 @@ fn weigh_segments(
             }
             let (_, grid, axes) = active.as_mut().expect("set above");
             let values = on_grid(grid, part, &mut buffers, segment.repaired())?;
-            for (axis, values) in axes.iter_mut().zip(values) {
-                axis.push(values);
+            if values[0].len() >= PARALLEL_BATCH && pending[0].is_empty() {
+                push_axes(axes, values);
+            } else {
+                for (p, v) in pending.iter_mut().zip(values) {
+                    p.extend_from_slice(v);
+                }
+                if pending[0].len() >= PARALLEL_BATCH {
+                    flush(axes, &mut pending);
+                }
             }
             Ok(())
         })?;
         first += piece.len();
         Ok(())
     })?;
-    if let Some((s, _, axes)) = active.take() {
+    if let Some((s, _, mut axes)) = active.take() {
+        flush(&mut axes, &mut pending);
         close(s, axes, totals)?;
     }
     Ok(())
+}
+
+/// Samples per axis weighted at once, the three axes on threads of their own.
+/// The weighting's blocks do not depend on how its input is cut, so neither do
+/// the results.
+const PARALLEL_BATCH: usize = 1 << 16;
+
+/// The next samples of each axis, weighted side by side when there are enough.
+fn push_axes(axes: &mut [AxisRun<'_>], values: [&[f64]; 3]) {
+    let parallel = values[0].len() >= PARALLEL_BATCH
+        && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
+    if parallel {
+        std::thread::scope(|scope| {
+            for (axis, v) in axes.iter_mut().zip(values) {
+                scope.spawn(move || axis.push(v));
+            }
+        });
+    } else {
+        for (axis, v) in axes.iter_mut().zip(values) {
+            axis.push(v);
+        }
+    }
+}
+
+/// Weighs what `pending` gathered, and empties it.
+fn flush(axes: &mut [AxisRun<'_>], pending: &mut [Vec<f64>; 3]) {
+    if pending[0].is_empty() {
+        return;
+    }
+    let [x, y, z] = &*pending;
+    push_axes(axes, [x, y, z]);
+    for p in pending.iter_mut() {
+        p.clear();
+    }
 }
 
 /// [`filter_for`], as an index into `filters`.
