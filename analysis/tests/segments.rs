@@ -205,7 +205,11 @@ fn segments_add_up_as_energies_fourth_powers_and_maxima() {
         second.axes.x.weighted_rms_m_s2,
     );
     let combined = ((a1 * a1 * 30.0 + a2 * a2 * 10.0) / 40.0).sqrt();
-    assert!(rel(both.axes.x.weighted_rms_m_s2, combined) < 1e-12);
+    assert!(
+        rel(both.axes.x.weighted_rms_m_s2, combined) < 1e-12,
+        "{} vs {combined} ({a1}, {a2})",
+        both.axes.x.weighted_rms_m_s2
+    );
     let vdv = (first.axes.x.vdv_m_s1_75.powi(4) + second.axes.x.vdv_m_s1_75.powi(4)).powf(0.25);
     assert!(rel(both.axes.x.vdv_m_s1_75, vdv) < 1e-12);
     let mtvv = (

@@ -330,9 +330,11 @@ pub fn axis_weightings(kind: ExposureKind) -> [(Weighting, f64); 3] {
 /// overlap-save block at a time) and every statistic is accumulated from each
 /// block while it is in cache: the weighted history is never stored whole, so
 /// the memory used beyond the record is a few blocks.
-/// Filter convention: causal from rest, with the axis mean removed first (every
-/// weighting blocks DC, so this only removes the switch-on step of gravity; the
-/// switch-on transient of the vibration itself remains, see `filter_transient`).
+/// Filter convention: causal from rest, with the axis's start level removed first
+/// (the mean of the segment's first settling time, [`FILTER_START_CONVENTION`]:
+/// every weighting blocks DC, so this only removes the switch-on step of gravity
+/// or a sensor offset; the switch-on transient of the vibration itself remains,
+/// see `filter_transient`).
 /// `rms_m_s2` is of the raw axis, mean included.
 /// Sources: ISO 5349-1:2001, ISO 5349-2:2001, ISO 2631-1:1997, Directive 2002/44/EC,
 /// HSE L140 / L141. Valid for 0 < T ≤ 24 h.
@@ -419,9 +421,9 @@ pub fn assess_segments(
     assess_replay(plan, &mut record, kind, exposure_hours, options)
 }
 
-/// [`assess_segments`] of a record read piece by piece ([`crate::replay`]): two
-/// passes over `source` (the segments' means, then weighting and statistics),
-/// holding per axis the weighting's current block, the running r.m.s. window and
+/// [`assess_segments`] of a record read piece by piece ([`crate::replay`]): one
+/// pass over `source`, holding per axis the samples of its start level (one
+/// settling time), the weighting's current block, the running r.m.s. window and
 /// the sums, so memory does not grow with the record's length. `source` must
 /// hold the samples `plan` was made from; its times are read only for the
 /// repaired segments of a plan made by [`crate::timebase::plan_replay`].
@@ -487,14 +489,11 @@ pub fn assess_replay(
             fs,
             skip,
             filter_of_axis,
-            raw: [RawSums::default(); 3],
         }));
     }
-    let clipping = segment_means(plan, source, &mut runs, options)?;
-    let clipping = options.clipping.or(source.clipping()).or(clipping);
-
     let mut totals = [AxisTotals::default(); 3];
-    weigh_segments(plan, source, &runs, &filters, options, &mut totals)?;
+    let clipping = weigh_segments(plan, source, &runs, &filters, options, &mut totals)?;
+    let clipping = options.clipping.or(source.clipping()).or(clipping);
     let mut included = Vec::with_capacity(plan.segments.len());
     let mut included_samples = 0usize;
     let mut duration_s = 0.0;
@@ -648,7 +647,7 @@ pub fn assess_replay(
 }
 
 /// The weighted running r.m.s. of each axis over a segmented record, as the
-/// assessment computes its MTVV: each segment gridded, its mean removed and
+/// assessment computes its MTVV: each segment gridded, its start level removed and
 /// weighted from rest ([`assess_segments`]), then [`metrics::running_rms`] with
 /// `options`' method and τ. Each value is at the end of its window (`t_s`, on
 /// the record's clock); segments shorter than one linear window give none.
@@ -670,7 +669,8 @@ pub fn running_rms_history(
         for (values, (weighting, _)) in axes.into_iter().zip(axis_weightings(kind)) {
             let axis = segment.gridded(values)?;
             let filter = filter_for(&mut filters, weighting, fs)?;
-            let mean = axis.iter().sum::<f64>() / axis.len() as f64;
+            let level_n = start_level_window(filter, axis.len());
+            let mean = axis[..level_n].iter().sum::<f64>() / level_n as f64;
             let constant = ConstantResponse::new(filter, axis.len());
             let mut weighted = Vec::with_capacity(axis.len());
             filter.apply_in_pieces(&axis, |first, piece| {
@@ -718,7 +718,8 @@ pub struct RunningRmsHistory {
 
 /// The filter start-up convention, as stated in `method.filter_start`.
 pub const FILTER_START_CONVENTION: &str = "causal from rest at the first sample of every segment, as a meter \
-     switched on there (the segment's mean is removed first, so gravity causes no switch-on step); \
+     switched on there (the mean of its first settling time, the level it switches on at, is removed \
+     first, so gravity and sensor offsets cause no switch-on step); \
      the first exclude_start_s of each segment are filtered but not counted";
 
 /// The time-base method, as stated in `method.time_base`.
@@ -728,29 +729,11 @@ pub const TIME_BASE_METHOD: &str = "split at pauses (interval > 5 × the median 
      coarser than half the interval, taken as consecutive";
 
 /// One included segment of an assessment: its rate, the samples its exclusion
-/// skips, the filter of each axis (indices into the assessment's filters) and
-/// the sums of its gridded axes.
+/// skips and the filter of each axis (indices into the assessment's filters).
 struct SegmentRun {
     fs: SampleRate,
     skip: usize,
     filter_of_axis: [usize; 3],
-    raw: [RawSums; 3],
-}
-
-/// Sums of one gridded axis of a segment.
-#[derive(Debug, Default, Clone, Copy)]
-struct RawSums {
-    samples: usize,
-    sum: f64,
-    sum_of_squares: f64,
-    /// Σ a² over the samples from the skip on.
-    counted_sum_of_squares: f64,
-}
-
-impl RawSums {
-    fn mean(&self) -> f64 {
-        self.sum / self.samples as f64
-    }
 }
 
 /// The part of `piece` (starting at record index `first`) inside each segment:
@@ -819,111 +802,121 @@ fn check_piece(piece: &Piece<'_>) -> Result<()> {
     Ok(())
 }
 
-/// Pass 1 of [`assess_replay`]: each included segment's gridded sums (hence its
-/// means), and the clipping on the values as given when `options` names a range.
-fn segment_means(
-    plan: &SegmentPlan,
-    source: &mut dyn Replay,
-    runs: &mut [Option<SegmentRun>],
-    options: &AssessOptions,
-) -> Result<Option<ClippingCount>> {
-    let names = ["x", "y", "z"];
-    let threshold = options.range_m_s2.map(|r| CLIPPING_FRACTION * r);
-    let mut clipped = [0usize; 3];
-    let mut first = 0;
-    let mut cursor = 0;
-    let mut grid: Option<(usize, SegmentGrid<'_>)> = None;
-    let mut buffers: [Vec<f64>; 3] = Default::default();
-    let total = plan_len(plan);
-    source.replay(Columns::All, &mut |piece| {
-        check_piece(&piece)?;
-        if let Some(threshold) = threshold {
-            let inside = total.saturating_sub(first).min(piece.len());
-            for (count, axis) in clipped.iter_mut().zip(piece.axes) {
-                *count += axis[..inside]
-                    .iter()
-                    .filter(|v| v.abs() >= threshold)
-                    .count();
-            }
-        }
-        split_by_segment(plan, &mut cursor, first, piece, |s, _, part| {
-            let Some(run) = &mut runs[s] else {
-                return Ok(());
-            };
-            let segment = &plan.segments[s];
-            if grid.as_ref().is_none_or(|(g, _)| *g != s) {
-                grid = Some((s, SegmentGrid::new(segment)));
-            }
-            let (_, g) = grid.as_mut().expect("set above");
-            let values = on_grid(g, part, &mut buffers, segment.repaired())?;
-            for ((raw, values), name) in run.raw.iter_mut().zip(values).zip(names) {
-                let (sum, sum_sq) = metrics::sum_and_sum_of_squares(values);
-                if !(sum.is_finite() && sum_sq.is_finite()) {
-                    check_finite(name, values).map_err(|e| match e {
-                        Error::NonFinite { parameter, index } => Error::NonFinite {
-                            parameter,
-                            index: raw.samples + index,
-                        },
-                        other => other,
-                    })?;
-                }
-                let from = run.skip.saturating_sub(raw.samples).min(values.len());
-                raw.counted_sum_of_squares += if from == 0 {
-                    sum_sq
-                } else {
-                    metrics::sum_of_squares(&values[from..])
-                };
-                raw.samples += values.len();
-                raw.sum += sum;
-                raw.sum_of_squares += sum_sq;
-            }
-            Ok(())
-        })?;
-        first += piece.len();
-        Ok(())
-    })?;
-    if first < total {
-        return Err(Error::DimensionMismatch {
-            parameter: "record".into(),
-            expected: format!("{total} samples, as planned"),
-            got: format!("{first} samples"),
-        });
-    }
-    Ok(threshold.map(|_| ClippingCount {
-        range_m_s2: options.range_m_s2.unwrap_or_default(),
-        samples: clipped,
-    }))
-}
-
-/// One axis of a segment being weighted: the weighting's stream, the removal of
-/// the mean's response, and the statistics of what it gives.
+/// One axis of a segment being weighted: its first samples until they give the
+/// start level ([`start_level_window`]), then the weighting's stream, the removal
+/// of the level's response, and the statistics of what it gives.
 struct AxisRun<'f> {
-    stream: WeightedStream<'f>,
-    constant: ConstantResponse,
-    mean: f64,
+    name: &'static str,
+    filter: &'f WeightingFilter,
+    samples: usize,
+    /// Grid samples pushed so far.
+    position: usize,
+    /// The first samples, held until there are `level_window` of them.
+    head: Vec<f64>,
+    level_window: usize,
+    weighting: Option<LevelledWeighting<'f>>,
     skip: usize,
     head_end: usize,
+    /// Σ a² of the raw axis from the skip on.
+    raw_counted_sum_of_squares: f64,
     head_energy: f64,
     scan: metrics::WeightedMetricsScan,
 }
 
-impl AxisRun<'_> {
-    fn push(&mut self, values: &[f64]) {
-        let Self {
+/// The weighting of an axis once its start level is known.
+struct LevelledWeighting<'f> {
+    stream: WeightedStream<'f>,
+    constant: ConstantResponse,
+    level: f64,
+}
+
+impl<'f> AxisRun<'f> {
+    fn new(
+        name: &'static str,
+        filter: &'f WeightingFilter,
+        samples: usize,
+        run: &SegmentRun,
+        head_end: usize,
+        scan: metrics::WeightedMetricsScan,
+    ) -> Self {
+        Self {
+            name,
+            filter,
+            samples,
+            position: 0,
+            head: Vec::new(),
+            level_window: start_level_window(filter, samples),
+            weighting: None,
+            skip: run.skip,
+            head_end,
+            raw_counted_sum_of_squares: 0.0,
+            head_energy: 0.0,
+            scan,
+        }
+    }
+
+    /// The next grid samples of the axis.
+    fn push(&mut self, values: &[f64]) -> Result<()> {
+        let (sum, sum_sq) = metrics::sum_and_sum_of_squares(values);
+        if !(sum.is_finite() && sum_sq.is_finite()) {
+            check_finite(self.name, values).map_err(|e| match e {
+                Error::NonFinite { parameter, index } => Error::NonFinite {
+                    parameter,
+                    index: self.position + index,
+                },
+                other => other,
+            })?;
+        }
+        let from = self.skip.saturating_sub(self.position).min(values.len());
+        self.raw_counted_sum_of_squares += if from == 0 {
+            sum_sq
+        } else {
+            metrics::sum_of_squares(&values[from..])
+        };
+        self.position += values.len();
+        if self.weighting.is_some() {
+            self.weigh(values);
+            return Ok(());
+        }
+        let wanted = self.level_window - self.head.len();
+        let (head, rest) = values.split_at(wanted.min(values.len()));
+        self.head.extend_from_slice(head);
+        if self.head.len() == self.level_window {
+            self.start();
+            self.weigh(rest);
+        }
+        Ok(())
+    }
+
+    /// The start level from the held samples; the weighting starts on them.
+    fn start(&mut self) {
+        let level = self.head.iter().sum::<f64>() / self.head.len() as f64;
+        self.weighting = Some(LevelledWeighting {
+            stream: self.filter.stream(self.samples),
+            constant: ConstantResponse::new(self.filter, self.samples),
+            level,
+        });
+        let head = std::mem::take(&mut self.head);
+        self.weigh(&head);
+    }
+
+    fn weigh(&mut self, values: &[f64]) {
+        let Some(LevelledWeighting {
             stream,
             constant,
-            mean,
-            skip,
-            head_end,
-            head_energy,
-            scan,
-        } = self;
+            level,
+        }) = &mut self.weighting
+        else {
+            return;
+        };
+        let (skip, head_end) = (self.skip, self.head_end);
+        let (head_energy, scan) = (&mut self.head_energy, &mut self.scan);
         stream.push(values, &mut |first, piece| {
             take_weighted(
                 constant,
-                *mean,
-                *skip,
-                *head_end,
+                *level,
+                skip,
+                head_end,
                 head_energy,
                 scan,
                 first,
@@ -932,30 +925,48 @@ impl AxisRun<'_> {
         });
     }
 
-    fn finish(self) -> (metrics::WeightedMetricsScan, f64) {
-        let Self {
+    /// The statistics once every sample was pushed: the scan, the energy of the
+    /// transient window and Σ a² of the raw axis from the skip on.
+    fn finish(mut self) -> (metrics::WeightedMetricsScan, f64, f64) {
+        if self.weighting.is_none() && !self.head.is_empty() {
+            self.start();
+        }
+        if let Some(LevelledWeighting {
             stream,
             constant,
-            mean,
-            skip,
-            head_end,
-            mut head_energy,
-            mut scan,
-        } = self;
-        stream.finish(&mut |first, piece| {
-            take_weighted(
-                &constant,
-                mean,
-                skip,
-                head_end,
-                &mut head_energy,
-                &mut scan,
-                first,
-                piece,
-            );
-        });
-        (scan, head_energy)
+            level,
+        }) = self.weighting
+        {
+            let (skip, head_end) = (self.skip, self.head_end);
+            let (head_energy, scan) = (&mut self.head_energy, &mut self.scan);
+            stream.finish(&mut |first, piece| {
+                take_weighted(
+                    &constant,
+                    level,
+                    skip,
+                    head_end,
+                    head_energy,
+                    scan,
+                    first,
+                    piece,
+                );
+            });
+        }
+        (self.scan, self.head_energy, self.raw_counted_sum_of_squares)
     }
+}
+
+/// Samples whose mean is the start level an axis's weighting removes: the
+/// filter's settling time (its causal impulse response, ≈ 1.2 s for Wh, ≈ 11 s
+/// for Wd and Wk, ≈ 59 s for Wf), at most the segment. It is the level the
+/// weighting would step from when switched on at the segment's first sample
+/// (gravity, a sensor offset), so the step is removed, not the vibration; and it
+/// is known once those samples are read, so a segment is weighted in one pass.
+fn start_level_window(filter: &WeightingFilter, samples: usize) -> usize {
+    // In samples of the filter itself (its causal taps), so that a filter shared
+    // by segments of slightly different fitted rates gives each the same window.
+    let settling = filter.taps().len() - filter.anticausal_taps();
+    settling.clamp(1, samples.max(1))
 }
 
 /// A piece of a weighted segment, from its sample `first`: the mean's response
@@ -987,8 +998,9 @@ fn take_weighted(
     scan.push(counted_piece);
 }
 
-/// Pass 2 of [`assess_replay`]: every included segment weighted axis by axis from
-/// rest, its statistics added to `totals`.
+/// The one pass of [`assess_replay`]: every included segment weighted axis by axis
+/// from rest, its statistics added to `totals`; the clipping on the values as
+/// given, when `options` names a range.
 fn weigh_segments(
     plan: &SegmentPlan,
     source: &mut dyn Replay,
@@ -996,7 +1008,10 @@ fn weigh_segments(
     filters: &[(Weighting, WeightingFilter)],
     options: &AssessOptions,
     totals: &mut [AxisTotals; 3],
-) -> Result<()> {
+) -> Result<Option<ClippingCount>> {
+    let threshold = options.range_m_s2.map(|r| CLIPPING_FRACTION * r);
+    let mut clipped = [0usize; 3];
+    let total_len = plan_len(plan);
     let mut first = 0;
     let mut cursor = 0;
     let mut buffers: [Vec<f64>; 3] = Default::default();
@@ -1010,11 +1025,11 @@ fn weigh_segments(
         );
         let counted = segment.samples - run.skip;
         let period = run.fs.period_s();
-        for ((axis, total), raw) in axes.into_iter().zip(totals.iter_mut()).zip(&run.raw) {
+        for (axis, total) in axes.into_iter().zip(totals.iter_mut()) {
             let head_n = axis.head_end - run.skip;
-            let (scan, head_energy) = axis.finish();
+            let (scan, head_energy, raw_counted) = axis.finish();
             let m: WeightedMetrics = scan.finish()?;
-            total.raw_energy += raw.counted_sum_of_squares * period;
+            total.raw_energy += raw_counted * period;
             total.energy += m.sum_of_squares * period;
             total.fourth += m.sum_of_fourth_powers * period;
             total.peak = total.peak.max(m.peak_m_s2);
@@ -1032,50 +1047,58 @@ fn weigh_segments(
     };
     source.replay(Columns::All, &mut |piece| {
         check_piece(&piece)?;
-        split_by_segment(plan, &mut cursor, first, piece, |s, offset, part| {
+        if let Some(threshold) = threshold {
+            let inside = total_len.saturating_sub(first).min(piece.len());
+            for (count, axis) in clipped.iter_mut().zip(piece.axes) {
+                *count += axis[..inside]
+                    .iter()
+                    .filter(|v| v.abs() >= threshold)
+                    .count();
+            }
+        }
+        split_by_segment(plan, &mut cursor, first, piece, |s, _, part| {
             let Some(run) = &runs[s] else {
                 return Ok(());
             };
             let segment = &plan.segments[s];
             if active.as_ref().is_none_or(|(a, _, _)| *a != s) {
                 if let Some((previous, _, mut axes)) = active.take() {
-                    flush(&mut axes, &mut pending);
+                    flush(&mut axes, &mut pending)?;
                     close(previous, axes, totals)?;
                 }
                 let counted = segment.samples - run.skip;
                 let head =
                     ((TRANSIENT_WINDOW_FRACTION_MAX * counted as f64) as usize).min(usize::MAX / 2);
                 let mut axes = Vec::with_capacity(3);
-                for (filter_index, raw) in run.filter_of_axis.iter().zip(&run.raw) {
+                for (filter_index, name) in run.filter_of_axis.iter().zip(["x", "y", "z"]) {
                     let filter = &filters[*filter_index].1;
                     let settling = (filter.settling_time_s() * run.fs.hz()).ceil() as usize;
-                    axes.push(AxisRun {
-                        stream: filter.stream(segment.samples),
-                        constant: ConstantResponse::new(filter, segment.samples),
-                        mean: raw.mean(),
-                        skip: run.skip,
-                        head_end: run.skip + settling.min(head),
-                        head_energy: 0.0,
-                        scan: metrics::WeightedMetricsScan::new(
-                            run.fs,
-                            options.integration_time_s,
-                            options.running_rms,
-                        )?,
-                    });
+                    let scan = metrics::WeightedMetricsScan::new(
+                        run.fs,
+                        options.integration_time_s,
+                        options.running_rms,
+                    )?;
+                    axes.push(AxisRun::new(
+                        name,
+                        filter,
+                        segment.samples,
+                        run,
+                        run.skip + settling.min(head),
+                        scan,
+                    ));
                 }
-                debug_assert_eq!(offset, 0, "a segment is entered at its first sample");
                 active = Some((s, SegmentGrid::new(segment), axes));
             }
             let (_, grid, axes) = active.as_mut().expect("set above");
             let values = on_grid(grid, part, &mut buffers, segment.repaired())?;
             if values[0].len() >= PARALLEL_BATCH && pending[0].is_empty() {
-                push_axes(axes, values);
+                push_axes(axes, values)?;
             } else {
                 for (p, v) in pending.iter_mut().zip(values) {
                     p.extend_from_slice(v);
                 }
                 if pending[0].len() >= PARALLEL_BATCH {
-                    flush(axes, &mut pending);
+                    flush(axes, &mut pending)?;
                 }
             }
             Ok(())
@@ -1084,10 +1107,20 @@ fn weigh_segments(
         Ok(())
     })?;
     if let Some((s, _, mut axes)) = active.take() {
-        flush(&mut axes, &mut pending);
+        flush(&mut axes, &mut pending)?;
         close(s, axes, totals)?;
     }
-    Ok(())
+    if first < total_len {
+        return Err(Error::DimensionMismatch {
+            parameter: "record".into(),
+            expected: format!("{total_len} samples, as planned"),
+            got: format!("{first} samples"),
+        });
+    }
+    Ok(threshold.map(|_| ClippingCount {
+        range_m_s2: options.range_m_s2.unwrap_or_default(),
+        samples: clipped,
+    }))
 }
 
 /// Samples per axis weighted at once, the three axes on threads of their own.
@@ -1096,32 +1129,43 @@ fn weigh_segments(
 const PARALLEL_BATCH: usize = 1 << 16;
 
 /// The next samples of each axis, weighted side by side when there are enough.
-fn push_axes(axes: &mut [AxisRun<'_>], values: [&[f64]; 3]) {
+fn push_axes(axes: &mut [AxisRun<'_>], values: [&[f64]; 3]) -> Result<()> {
     let parallel = values[0].len() >= PARALLEL_BATCH
         && std::thread::available_parallelism().is_ok_and(|n| n.get() > 1);
     if parallel {
         std::thread::scope(|scope| {
-            for (axis, v) in axes.iter_mut().zip(values) {
-                scope.spawn(move || axis.push(v));
-            }
-        });
+            let handles: Vec<_> = axes
+                .iter_mut()
+                .zip(values)
+                .map(|(axis, v)| scope.spawn(move || axis.push(v)))
+                .collect();
+            handles.into_iter().try_for_each(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(Error::invalid(
+                        "record",
+                        "internal: a weighting thread panicked",
+                    ))
+                })
+            })
+        })
     } else {
-        for (axis, v) in axes.iter_mut().zip(values) {
-            axis.push(v);
-        }
+        axes.iter_mut()
+            .zip(values)
+            .try_for_each(|(axis, v)| axis.push(v))
     }
 }
 
 /// Weighs what `pending` gathered, and empties it.
-fn flush(axes: &mut [AxisRun<'_>], pending: &mut [Vec<f64>; 3]) {
+fn flush(axes: &mut [AxisRun<'_>], pending: &mut [Vec<f64>; 3]) -> Result<()> {
     if pending[0].is_empty() {
-        return;
+        return Ok(());
     }
     let [x, y, z] = &*pending;
-    push_axes(axes, [x, y, z]);
+    push_axes(axes, [x, y, z])?;
     for p in pending.iter_mut() {
         p.clear();
     }
+    Ok(())
 }
 
 /// [`filter_for`], as an index into `filters`.
