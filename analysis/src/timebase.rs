@@ -318,22 +318,35 @@ pub fn plan_replay(source: &mut dyn Replay) -> Result<SegmentPlan> {
     Ok(SegmentPlan { segments })
 }
 
-/// Calls `visit(i, t_i)` for every time of the record, in order.
+/// Calls `visit(i, t_i)` for every time of the record, in order, and returns the
+/// count; `expected`: the samples the first pass counted (a record that changes
+/// between passes is an error of its source, never a wrong plan).
 fn each_time(
     source: &mut dyn Replay,
+    expected: Option<usize>,
     mut visit: impl FnMut(usize, f64) -> Result<()>,
-) -> Result<()> {
+) -> Result<usize> {
     let mut i = 0;
+    let changed = || Error::Source {
+        reason: "the record changed between the passes over its times".into(),
+    };
     source.replay(Columns::Times, &mut |piece| {
         if piece.t_s.len() != piece.len() {
             return Err(Error::invalid("t_s", "the record has no time stamps"));
+        }
+        if expected.is_some_and(|n| i + piece.t_s.len() > n) {
+            return Err(changed());
         }
         for &t in piece.t_s {
             visit(i, t)?;
             i += 1;
         }
         Ok(())
-    })
+    })?;
+    if expected.is_some_and(|n| i != n) {
+        return Err(changed());
+    }
+    Ok(i)
 }
 
 /// A reset-free stretch of the record and the median of its positive intervals.
@@ -444,8 +457,7 @@ fn reset_stretches(source: &mut dyn Replay) -> Result<Vec<Stretch>> {
             median,
         });
     };
-    let mut n = 0;
-    each_time(source, |i, t| {
+    let n = each_time(source, None, |i, t| {
         if !t.is_finite() {
             return Err(Error::NonFinite {
                 parameter: "t_s".into(),
@@ -463,7 +475,6 @@ fn reset_stretches(source: &mut dyn Replay) -> Result<Vec<Stretch>> {
             }
         }
         previous = t;
-        n = i + 1;
         Ok(())
     })?;
     close(start..n, cause, &mut counts, &mut stretches);
@@ -493,7 +504,8 @@ fn radix_medians(
             .collect();
         let mut previous = f64::NAN;
         let mut current = 0;
-        each_time(source, |i, t| {
+        let n = stretches.last().map_or(0, |s| s.range.end);
+        each_time(source, Some(n), |i, t| {
             while current < ranges.len() && i >= ranges[current].end {
                 current += 1;
             }
@@ -541,7 +553,8 @@ fn pause_segments(source: &mut dyn Replay, stretches: &[Stretch]) -> Result<Vec<
     let mut segments: Vec<SegmentStats> = Vec::new();
     let mut stretch = 0;
     let mut previous = f64::NAN;
-    each_time(source, |i, t| {
+    let n = stretches.last().map_or(0, |s| s.range.end);
+    each_time(source, Some(n), |i, t| {
         while i >= stretches[stretch].range.end {
             stretch += 1;
         }
@@ -583,7 +596,6 @@ fn pause_segments(source: &mut dyn Replay, stretches: &[Stretch]) -> Result<Vec<
         previous = t;
         Ok(())
     })?;
-    let n = stretches.last().map_or(0, |s| s.range.end);
     if let Some(last) = segments.last_mut() {
         last.segment.end_index = n;
     }
@@ -636,7 +648,8 @@ fn fit_lines(source: &mut dyn Replay, segments: &mut [SegmentStats]) -> Result<(
         };
         stats.line = line.line().filter(|(_, b)| *b > 0.0);
     };
-    each_time(source, |i, t| {
+    let n = segments.last().map_or(0, |s| s.segment.end_index);
+    each_time(source, Some(n), |i, t| {
         while i >= segments[current].segment.end_index {
             if let Some(f) = fitting.take() {
                 finish(&mut segments[current], f);
@@ -685,7 +698,8 @@ fn fit_residuals(source: &mut dyn Replay, segments: &mut [SegmentStats]) -> Resu
             seg.sample_rate_hz = 1.0 / b;
         }
     };
-    each_time(source, |i, t| {
+    let n = segments.last().map_or(0, |s| s.segment.end_index);
+    each_time(source, Some(n), |i, t| {
         while i >= segments[current].segment.end_index {
             close(&mut segments[current], sums);
             sums = (0.0, 0.0);

@@ -6,8 +6,9 @@
 use analysis::exposure::{
     AssessOptions, ClippingCount, ExposureAssessment, ExposureKind, RunningRms, RunningRmsHistory,
 };
+use analysis::replay::{InMemory, Replay};
 use analysis::signal::Triaxial;
-use analysis::spectrum::{Psd, SpectrumPlanner, ThirdOctaveConfig, WelchConfig};
+use analysis::spectrum::{ThirdOctaveConfig, WelchConfig, welch_over_segments};
 use analysis::timebase::{SegmentPlan, plan_segments};
 use analysis::units::SampleRate;
 use serde::Serialize;
@@ -63,6 +64,19 @@ impl Measurement {
             plan,
             clipping,
         })
+    }
+
+    /// The calibrated samples as one piece, for the analyses that read records
+    /// piece by piece (a stored stream streams through the same functions).
+    ///
+    /// # Errors
+    /// [`analysis::Error::DimensionMismatch`] for a block whose columns differ in length.
+    pub fn replay(&self) -> Result<InMemory<'_>, analysis::Error> {
+        if self.block.t_s.len() == self.block.len() {
+            InMemory::new(&self.block.t_s, self.block.axes())
+        } else {
+            Ok(InMemory::untimed(self.block.axes()))
+        }
     }
 
     /// The fitted rate of the longest segment, Hz (the document's `sample_rate_hz`).
@@ -164,20 +178,13 @@ pub fn exposure(
 /// [`PlanError`]: the stored times cannot be planned (a failure of stored data),
 /// or the assessment's own errors.
 pub fn exposure_replay(
-    source: &mut dyn analysis::replay::Replay,
+    source: &mut dyn Replay,
     nominal_hz: f64,
     kind: ExposureKind,
     exposure_hours: f64,
     choices: ExposureChoices,
 ) -> Result<ExposureAssessment, PlanError> {
-    let plan = if source.len() >= 2 {
-        analysis::timebase::plan_replay(source).map_err(PlanError::Plan)?
-    } else {
-        SegmentPlan::uniform(
-            source.len(),
-            SampleRate::new(nominal_hz).map_err(PlanError::Plan)?.hz(),
-        )
-    };
+    let plan = plan_of(source, nominal_hz)?;
     let options = AssessOptions {
         running_rms: choices.running_rms,
         exclude_start_s: choices.exclude_start_s,
@@ -186,6 +193,20 @@ pub fn exposure_replay(
     };
     analysis::exposure::assess_replay(&plan, source, kind, exposure_hours, &options)
         .map_err(PlanError::Analysis)
+}
+
+/// The segments of a record read piece by piece; one of fewer than two samples is
+/// one segment at `nominal_hz`, as in [`Measurement::new`].
+///
+/// # Errors
+/// [`PlanError::Plan`]: frozen or non-finite times, or no usable nominal rate.
+pub fn plan_of(source: &mut dyn Replay, nominal_hz: f64) -> Result<SegmentPlan, PlanError> {
+    if source.len() >= 2 {
+        analysis::timebase::plan_replay(source).map_err(PlanError::Plan)
+    } else {
+        let rate = SampleRate::new(nominal_hz).map_err(PlanError::Plan)?;
+        Ok(SegmentPlan::uniform(source.len(), rate.hz()))
+    }
 }
 
 /// Why a streamed analysis failed: its stored times, or the analysis itself.
@@ -209,46 +230,6 @@ pub fn running_rms(
         kind,
         &assess_options(m, choices),
     )
-}
-
-/// Welch PSDs of x, y, z averaged over the segments long enough for one Welch
-/// segment and within 1 % of the longest one's rate (each weighted by its count
-/// of averaged Welch segments, so the result is the Welch estimate over all of
-/// them; no Welch segment spans a gap).
-fn welch_over_segments(
-    m: &Measurement,
-    config: &WelchConfig,
-) -> Result<(f64, [Psd; 3]), analysis::Error> {
-    let rate = m.sample_rate_hz();
-    let mut planner = SpectrumPlanner::new();
-    let mut total: Option<[Psd; 3]> = None;
-    for record in m.segment_records(config.segment_len) {
-        let record = record?;
-        if (record.sample_rate.hz() / rate - 1.0).abs() > 0.01 {
-            continue;
-        }
-        let psds = analysis::spectrum::welch_triaxial(&mut planner, &record, config)?;
-        total = Some(match total {
-            None => psds,
-            Some(mut acc) => {
-                for (a, p) in acc.iter_mut().zip(psds) {
-                    let (na, np) = (a.segments as f64, p.segments as f64);
-                    for (v, w) in a.psd_m2_s4_hz.iter_mut().zip(&p.psd_m2_s4_hz) {
-                        *v = (*v * na + w * np) / (na + np);
-                    }
-                    a.segments += p.segments;
-                }
-                acc
-            }
-        });
-    }
-    total
-        .map(|t| (rate, t))
-        .ok_or(analysis::Error::InsufficientData {
-            parameter: "segment_len".into(),
-            needed: config.segment_len,
-            got: m.plan.longest().map_or(0, |s| s.samples),
-        })
 }
 
 /// One axis's Welch PSD and its highest peaks.
@@ -290,8 +271,18 @@ pub fn spectrum(
     segment_len: usize,
     peaks: usize,
 ) -> Result<StreamSpectrum, analysis::Error> {
+    spectrum_of(&m.plan, &mut m.replay()?, segment_len, peaks)
+}
+
+/// [`spectrum`] of a segmented record read piece by piece.
+pub fn spectrum_of(
+    plan: &SegmentPlan,
+    source: &mut dyn Replay,
+    segment_len: usize,
+    peaks: usize,
+) -> Result<StreamSpectrum, analysis::Error> {
     let config = WelchConfig::hann(segment_len);
-    let (rate, [px, py, pz]) = welch_over_segments(m, &config)?;
+    let (rate, [px, py, pz]) = welch_over_segments(plan, source, &config)?;
     let axis = |p: analysis::spectrum::Psd| -> Result<AxisSpectrum, analysis::Error> {
         let peaks = p.peaks(peaks)?;
         Ok(AxisSpectrum {
@@ -338,8 +329,19 @@ pub fn third_octave(
     min_hz: f64,
     max_hz: f64,
 ) -> Result<StreamThirdOctave, analysis::Error> {
+    third_octave_of(&m.plan, &mut m.replay()?, segment_len, min_hz, max_hz)
+}
+
+/// [`third_octave`] of a segmented record read piece by piece.
+pub fn third_octave_of(
+    plan: &SegmentPlan,
+    source: &mut dyn Replay,
+    segment_len: usize,
+    min_hz: f64,
+    max_hz: f64,
+) -> Result<StreamThirdOctave, analysis::Error> {
     let config = WelchConfig::hann(segment_len);
-    let (rate, [px, py, pz]) = welch_over_segments(m, &config)?;
+    let (rate, [px, py, pz]) = welch_over_segments(plan, source, &config)?;
     let max_hz = max_hz.min(rate / 2.0 / 10f64.powf(0.05) * 0.999);
     let bands = ThirdOctaveConfig {
         min_hz,

@@ -207,6 +207,26 @@ pub async fn chunk_range(
     .await)
 }
 
+/// The first 48 bytes of chunks `first..first + count` of a stream (their headers:
+/// [`crate::store::codec::HEADER_PREFIX_LEN`]), in order, with their positions and
+/// sample counts.
+pub async fn chunk_prefixes(
+    db: &Db,
+    stream_id: i64,
+    first: i64,
+    count: i64,
+) -> Result<Vec<(i64, i64, Vec<u8>)>, sqlx::Error> {
+    on_pool!(db, pool => sqlx::query_as::<_, (i64, i64, Vec<u8>)>(
+        "select seq, sample_count, substr(payload, 1, 48) from sample_chunks \
+         where stream_id = $1 and seq >= $2 and seq < $3 order by seq",
+    )
+    .bind(stream_id)
+    .bind(first)
+    .bind(first + count)
+    .fetch_all(pool)
+    .await)
+}
+
 /// Stores an ingest batch and its chunks in one transaction. Returns false, storing
 /// nothing, when the batch was already committed (a resent duplicate). On PostgreSQL
 /// the same transaction notifies the other replicas ([`crate::live::BatchNotice`]

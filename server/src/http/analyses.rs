@@ -122,36 +122,9 @@ impl StreamSamples {
 }
 
 /// Answers the stored result of analysis `kind` with `parameters` on these samples,
-/// or runs `compute` on them (on the CPU pool) and stores its result.
-pub(crate) async fn cached<F>(
-    state: &AppState,
-    stream: &Stream,
-    samples: &StreamSamples,
-    kind: &str,
-    parameters: Value,
-    range_m_s2: Option<f64>,
-    compute: F,
-) -> ApiResult<Value>
-where
-    F: FnOnce(Measurement) -> Result<Value, ApiError> + Send + 'static,
-{
-    let mut whole = samples.clone();
-    let nominal = stream.sample_rate_hz;
-    stored_or_computed(state, stream, samples, kind, &parameters, async move {
-        whole.fetch(state).await?;
-        state
-            .run_cpu(move || {
-                let measurement = whole.measurement(nominal, range_m_s2)?;
-                compute(measurement)
-            })
-            .await?
-    })
-    .await
-}
-
-/// [`cached`] for an analysis that reads the stream piece by piece: `compute` gets
-/// the stored chunks as a [`crate::analyses::stored::StoredStream`] (clipping
-/// counted against `range_m_s2`) on the CPU pool, and never the whole stream.
+/// or runs `compute` on the CPU pool and stores its result. `compute` gets the
+/// stored chunks as a [`crate::analyses::stored::StoredStream`] (clipping counted
+/// against `range_m_s2`), read piece by piece: never the whole stream.
 pub(crate) async fn cached_replay<F>(
     state: &AppState,
     stream: &Stream,
@@ -205,6 +178,23 @@ async fn stored_or_computed(
     Metrics::add(&state.metrics.analyses_computed, 1);
     db::analyses::store(&state.db, &key, &result).await?;
     Ok(result)
+}
+
+/// The segments of a stored stream read piece by piece.
+pub(crate) fn stored_plan(
+    source: &mut crate::analyses::stored::StoredStream,
+    nominal_hz: f64,
+) -> ApiResult<analysis::timebase::SegmentPlan> {
+    analyses::plan_of(source, nominal_hz).map_err(plan_error)
+}
+
+/// A stored stream whose times cannot be planned is a failure of stored data; an
+/// analysis that rejects its parameters is the request's.
+pub(crate) fn plan_error(e: analyses::PlanError) -> ApiError {
+    match e {
+        analyses::PlanError::Plan(e) => stored_data_error(e),
+        analyses::PlanError::Analysis(e) => e.into(),
+    }
 }
 
 /// Samples that were stored but cannot be analysed (frozen or non-finite times) are a
@@ -301,12 +291,11 @@ pub(crate) async fn exposure_document(
         "exposure",
         parameters,
         range,
-        move |source, nominal_hz| match analyses::exposure_replay(
-            source, nominal_hz, kind, hours, choices,
-        ) {
-            Ok(doc) => to_value(doc),
-            Err(analyses::PlanError::Plan(e)) => Err(stored_data_error(e)),
-            Err(analyses::PlanError::Analysis(e)) => Err(e.into()),
+        move |source, nominal_hz| {
+            to_value(
+                analyses::exposure_replay(source, nominal_hz, kind, hours, choices)
+                    .map_err(plan_error)?,
+            )
         },
     )
     .await
@@ -358,14 +347,17 @@ async fn stream_spectrum(
     let len = segment_len(q.segment_len, &stream)?;
     let peaks = q.peaks.unwrap_or(5).min(100);
     let samples = StreamSamples::load(&state, &stream).await?;
-    let doc = cached(
+    let doc = cached_replay(
         &state,
         &stream,
         &samples,
         "spectrum",
         json!({"segment_len": len, "peaks": peaks}),
         None,
-        move |m| to_value(analyses::spectrum(&m, len, peaks)?),
+        move |source, nominal_hz| {
+            let plan = stored_plan(source, nominal_hz)?;
+            to_value(analyses::spectrum_of(&plan, source, len, peaks)?)
+        },
     )
     .await?;
     Ok(Json(doc))
@@ -398,14 +390,19 @@ async fn stream_third_octave(
     let len = segment_len(q.segment_len, &stream)?;
     let (min_hz, max_hz) = (q.min_hz.unwrap_or(1.0), q.max_hz.unwrap_or(400.0));
     let samples = StreamSamples::load(&state, &stream).await?;
-    let doc = cached(
+    let doc = cached_replay(
         &state,
         &stream,
         &samples,
         "third_octave",
         json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
         None,
-        move |m| to_value(analyses::third_octave(&m, len, min_hz, max_hz)?),
+        move |source, nominal_hz| {
+            let plan = stored_plan(source, nominal_hz)?;
+            to_value(analyses::third_octave_of(
+                &plan, source, len, min_hz, max_hz,
+            )?)
+        },
     )
     .await?;
     Ok(Json(doc))

@@ -215,25 +215,33 @@ async fn stream_inputs(
     let (spectrum, third_octave) = match stored::segment_len(None, &stream) {
         Ok(len) => {
             let peaks = 5usize;
-            let spectrum = stored::cached(
+            let spectrum = stored::cached_replay(
                 state,
                 &stream,
                 &samples,
                 "spectrum",
                 json!({"segment_len": len, "peaks": peaks}),
                 None,
-                move |m| stored::to_value(analyses::spectrum(&m, len, peaks)?),
+                move |source, nominal_hz| {
+                    let plan = stored::stored_plan(source, nominal_hz)?;
+                    stored::to_value(analyses::spectrum_of(&plan, source, len, peaks)?)
+                },
             )
             .await;
             let (min_hz, max_hz) = (1.0, 400.0);
-            let bands = stored::cached(
+            let bands = stored::cached_replay(
                 state,
                 &stream,
                 &samples,
                 "third_octave",
                 json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
                 None,
-                move |m| stored::to_value(analyses::third_octave(&m, len, min_hz, max_hz)?),
+                move |source, nominal_hz| {
+                    let plan = stored::stored_plan(source, nominal_hz)?;
+                    stored::to_value(analyses::third_octave_of(
+                        &plan, source, len, min_hz, max_hz,
+                    )?)
+                },
             )
             .await;
             (optional(spectrum)?, optional(bands)?)

@@ -598,6 +598,34 @@ pub fn decode_times(bytes: &[u8]) -> Result<Vec<f64>, CodecError> {
     }
 }
 
+/// Bytes at the start of a chunk that hold its header in every readable version
+/// (`db::samples::chunk_prefixes` reads this many).
+pub const HEADER_PREFIX_LEN: usize = 48;
+
+/// The times of a chunk from the first [`HEADER_PREFIX_LEN`] bytes alone, when its
+/// time is uniform (`None` otherwise, or for a prefix that is no valid header): what
+/// a pass over a stream's times reads instead of whole chunks. The checksum covers
+/// the whole chunk and is not checked here; every pass that reads the values does.
+pub fn uniform_times_of_prefix(prefix: &[u8]) -> Option<Vec<f64>> {
+    if prefix.len() < Layout::V1.header_len || prefix[0..4] != MAGIC {
+        return None;
+    }
+    let layout = Layout::of(prefix[4])?;
+    if prefix.len() < layout.header_len || prefix[5] != TIME_UNIFORM {
+        return None;
+    }
+    let samples = read_u32(prefix, layout.samples) as usize;
+    let (t0_s, dt_s) = (read_f64(prefix, layout.t0), read_f64(prefix, layout.dt));
+    let valid = (1..=MAX_SAMPLES_PER_CHUNK).contains(&samples)
+        && t0_s.is_finite()
+        && if samples == 1 {
+            dt_s == 0.0
+        } else {
+            dt_s.is_finite() && dt_s > 0.0 && (t0_s + (samples - 1) as f64 * dt_s).is_finite()
+        };
+    valid.then(|| time::uniform_times(t0_s, dt_s, samples))
+}
+
 /// Splits a block into consecutive chunks of `samples_per_chunk` samples (the
 /// last one shorter) and encodes each, recording its time span.
 ///

@@ -757,3 +757,30 @@ fn pandas_printed_values_on_the_parsers_finest_grid_round_trip() {
         assert!(bad.is_empty(), "{name}: {bad:?}");
     }
 }
+
+#[test]
+fn uniform_times_read_from_the_header_are_the_decoded_times() {
+    let block = uniform_block(4096, 3200.0, |i| [i as i64, 0, 1]);
+    let bytes = encode_chunk(&block, LSB_M_S2).unwrap();
+    let from_header = uniform_times_of_prefix(&bytes[..HEADER_PREFIX_LEN]).unwrap();
+    assert_eq!(from_header, decode_chunk(&bytes).unwrap().t_s);
+    assert_eq!(decode_times(&bytes).unwrap(), from_header);
+    // Version 1 chunks, whose header is shorter.
+    for (_, _, v1) in golden_v1_blocks() {
+        if let Some(t) = uniform_times_of_prefix(&v1[..HEADER_PREFIX_LEN.min(v1.len())]) {
+            assert_eq!(t, decode_chunk(v1).unwrap().t_s);
+        }
+    }
+    // Per-sample times are not in the header; a damaged magic is no header.
+    let mut jittered = uniform_block(100, 400.0, |i| [i as i64, 0, 0]);
+    jittered.t_s[50] += 0.7e-3;
+    let bytes = encode_chunk(&jittered, LSB_M_S2).unwrap();
+    assert!(uniform_times_of_prefix(&bytes[..HEADER_PREFIX_LEN]).is_none());
+    assert_eq!(
+        decode_times(&bytes).unwrap(),
+        decode_chunk(&bytes).unwrap().t_s
+    );
+    let mut damaged = encode_chunk(&block, LSB_M_S2).unwrap();
+    damaged[0] ^= 1;
+    assert!(uniform_times_of_prefix(&damaged[..HEADER_PREFIX_LEN]).is_none());
+}
