@@ -15,7 +15,8 @@ use crate::store::codec;
 /// Chunks read from the database per query.
 const PAGE_CHUNKS: i64 = 64;
 /// Compressed chunks kept in memory between the passes of one analysis, bytes: a
-/// stream this small is read from the database once, a longer one once per pass.
+/// stream whose times are not uniform (read whole by the passes over the times)
+/// and this small is read from the database once, a longer one once per pass.
 const KEPT_BYTES: usize = 32 << 20;
 
 /// The first `chunks` chunks of a stored stream, calibrated, as a [`Replay`]. It
@@ -204,7 +205,12 @@ impl StoredStream {
                     return Ok((samples, clipped));
                 }
             }
-            if let Some(kept) = &mut self.kept {
+            // Kept for the next passes only when a pass over the times had to read
+            // the chunks whole (their times are not uniform): an analysis's pass
+            // over the values is its last.
+            if let Some(kept) = &mut self.kept
+                && columns == Columns::Times
+            {
                 kept_bytes += page.iter().map(|c| c.payload.len()).sum::<usize>();
                 if kept_bytes <= self.kept_bytes {
                     kept.extend(page);
@@ -213,8 +219,8 @@ impl StoredStream {
                 }
             }
         }
-        self.kept_complete = read_whole && self.kept.is_some();
-        if !read_whole {
+        self.kept_complete = read_whole && columns == Columns::Times && self.kept.is_some();
+        if !self.kept_complete {
             self.kept = Some(Vec::new());
         }
         Ok((samples, clipped))
