@@ -363,8 +363,10 @@ const EXACT_MEDIAN_DISTINCT: usize = 1 << 16;
 const REFINED_STRETCHES_PER_PASS: usize = 16;
 
 /// Slots of the direct-mapped cache in front of [`IntervalCounts`]' map: a clock's
-/// intervals take a handful of values, counted here without hashing.
-const INTERVAL_CACHE_SLOTS: usize = 64;
+/// intervals take a few hundred values at most (t0 + i·dt differs from dt by a few
+/// ulps of t), counted here without hashing. 2^10: the slot is the top 10 bits of a
+/// Fibonacci hash.
+const INTERVAL_CACHE_SLOTS: usize = 1024;
 
 /// The positive intervals of one stretch, counted by value while few are distinct.
 struct IntervalCounts {
@@ -393,7 +395,8 @@ impl IntervalCounts {
             return;
         }
         let bits = d.to_bits();
-        let slot = &mut self.cache[((bits ^ (bits >> 29)) as usize) % INTERVAL_CACHE_SLOTS];
+        // The low mantissa bits tell a clock's interval values apart.
+        let slot = &mut self.cache[(bits.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 54) as usize];
         if slot.0 == bits || slot.1 == 0 {
             *slot = (bits, slot.1 + 1);
             return;
