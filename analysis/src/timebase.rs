@@ -45,7 +45,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::replay::{Columns, InMemory, Replay};
+use crate::replay::{Columns, InMemory, Piece, Replay};
 use crate::{Error, Result};
 
 /// An interval longer than this many typical intervals ends a segment (a pause).
@@ -832,6 +832,43 @@ impl Assigner {
     }
 }
 
+/// The part of `piece` (starting at record index `first`) inside each segment:
+/// `visit(segment index, in-segment offset, sub-piece)`.
+pub(crate) fn split_by_segment(
+    plan: &SegmentPlan,
+    cursor: &mut usize,
+    first: usize,
+    piece: Piece<'_>,
+    mut visit: impl FnMut(usize, usize, Piece<'_>) -> Result<()>,
+) -> Result<()> {
+    let end = first + piece.len();
+    let mut at = first;
+    while at < end && *cursor < plan.segments.len() {
+        let segment = &plan.segments[*cursor];
+        if at >= segment.end_index {
+            *cursor += 1;
+            continue;
+        }
+        let to = end.min(segment.end_index);
+        let (a, b) = (at - first, to - first);
+        let t_s = if piece.t_s.is_empty() {
+            piece.t_s
+        } else {
+            &piece.t_s[a..b]
+        };
+        visit(
+            *cursor,
+            at - segment.start_index,
+            Piece {
+                t_s,
+                axes: piece.axes.map(|x| &x[a..b]),
+            },
+        )?;
+        at = to;
+    }
+    Ok(())
+}
+
 /// One segment's input samples put on its grid as they are read: duplicates
 /// dropped, lost lines filled by linear interpolation ([`TimeSegment::gridded`]
 /// of a whole record is this over one piece).
@@ -856,6 +893,27 @@ impl<'s> SegmentGrid<'s> {
             assigner,
             previous: None,
         }
+    }
+
+    /// The next samples of the segment on its grid: the piece's own axes when
+    /// nothing was repaired, else gridded into `buffers`.
+    ///
+    /// # Errors
+    /// As [`Self::push`].
+    pub fn on_grid<'p>(
+        &mut self,
+        piece: Piece<'p>,
+        buffers: &'p mut [Vec<f64>; 3],
+    ) -> Result<[&'p [f64]; 3]> {
+        if !self.segment.repaired {
+            return Ok(piece.axes);
+        }
+        for b in buffers.iter_mut() {
+            b.clear();
+        }
+        self.push(piece.t_s, &piece.axes, buffers)?;
+        let [x, y, z] = buffers;
+        Ok([&x[..], &y[..], &z[..]])
     }
 
     /// Appends to `out` the grid samples of the next input samples `values` (one

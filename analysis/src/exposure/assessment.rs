@@ -9,7 +9,9 @@ use super::daily::{
 use super::metrics::{self, DEFAULT_INTEGRATION_TIME_S, RunningRms, WeightedMetrics};
 use crate::replay::{Columns, InMemory, Piece, Replay};
 use crate::signal::{Triaxial, check_finite};
-use crate::timebase::{GridMethod, SegmentCause, SegmentGrid, SegmentPlan, TimeSegment};
+use crate::timebase::{
+    GridMethod, SegmentCause, SegmentGrid, SegmentPlan, TimeSegment, split_by_segment,
+};
 use crate::units::SampleRate;
 use crate::weighting::{WeightedStream, Weighting, WeightingFilter};
 use crate::{Error, Result};
@@ -736,62 +738,6 @@ struct SegmentRun {
     filter_of_axis: [usize; 3],
 }
 
-/// The part of `piece` (starting at record index `first`) inside each segment:
-/// `visit(segment index, in-segment offset, sub-piece)`.
-fn split_by_segment(
-    plan: &SegmentPlan,
-    cursor: &mut usize,
-    first: usize,
-    piece: Piece<'_>,
-    mut visit: impl FnMut(usize, usize, Piece<'_>) -> Result<()>,
-) -> Result<()> {
-    let end = first + piece.len();
-    let mut at = first;
-    while at < end && *cursor < plan.segments.len() {
-        let segment = &plan.segments[*cursor];
-        if at >= segment.end_index {
-            *cursor += 1;
-            continue;
-        }
-        let to = end.min(segment.end_index);
-        let (a, b) = (at - first, to - first);
-        let t_s = if piece.t_s.is_empty() {
-            piece.t_s
-        } else {
-            &piece.t_s[a..b]
-        };
-        visit(
-            *cursor,
-            at - segment.start_index,
-            Piece {
-                t_s,
-                axes: piece.axes.map(|x| &x[a..b]),
-            },
-        )?;
-        at = to;
-    }
-    Ok(())
-}
-
-/// The piece's axes on the segment's grid: the piece itself when nothing was
-/// repaired, else gridded into `buffers`.
-fn on_grid<'p>(
-    grid: &mut SegmentGrid<'_>,
-    piece: Piece<'p>,
-    buffers: &'p mut [Vec<f64>; 3],
-    repaired: bool,
-) -> Result<[&'p [f64]; 3]> {
-    if !repaired {
-        return Ok(piece.axes);
-    }
-    for b in buffers.iter_mut() {
-        b.clear();
-    }
-    grid.push(piece.t_s, &piece.axes, buffers)?;
-    let [x, y, z] = buffers;
-    Ok([&x[..], &y[..], &z[..]])
-}
-
 fn check_piece(piece: &Piece<'_>) -> Result<()> {
     let n = piece.axes[0].len();
     if piece.axes.iter().any(|a| a.len() != n) || (!piece.t_s.is_empty() && piece.t_s.len() != n) {
@@ -1090,7 +1036,7 @@ fn weigh_segments(
                 active = Some((s, SegmentGrid::new(segment), axes));
             }
             let (_, grid, axes) = active.as_mut().expect("set above");
-            let values = on_grid(grid, part, &mut buffers, segment.repaired())?;
+            let values = grid.on_grid(part, &mut buffers)?;
             if values[0].len() >= PARALLEL_BATCH && pending[0].is_empty() {
                 push_axes(axes, values)?;
             } else {

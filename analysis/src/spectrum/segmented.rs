@@ -3,7 +3,7 @@
 use super::planner::SpectrumPlanner;
 use super::welch::{Psd, WelchConfig, WelchStream};
 use crate::replay::{Columns, Replay};
-use crate::timebase::{SegmentGrid, SegmentPlan};
+use crate::timebase::{SegmentGrid, SegmentPlan, split_by_segment};
 use crate::units::SampleRate;
 use crate::{Error, Result};
 
@@ -82,21 +82,12 @@ pub fn welch_over_segments(
     let mut first = 0;
     let mut cursor = 0;
     source.replay(Columns::All, &mut |piece| {
-        let end = first + piece.len();
-        let mut at = first;
-        while at < end && cursor < plan.segments.len() {
-            let segment = &plan.segments[cursor];
-            if at >= segment.end_index {
-                cursor += 1;
-                continue;
-            }
-            let to = end.min(segment.end_index);
-            let part = piece.slice(at - first, to - first);
-            let s = cursor;
-            at = to;
+        let len = piece.len();
+        split_by_segment(plan, &mut cursor, first, piece, |s, _, part| {
             if !used[s] {
-                continue;
+                return Ok(());
             }
+            let segment = &plan.segments[s];
             if active.as_ref().is_none_or(|(i, _, _)| *i != s) {
                 if let Some((previous, _, streams)) = active.take() {
                     add(previous, streams, &mut total)?;
@@ -108,22 +99,15 @@ pub fn welch_over_segments(
                 active = Some((s, SegmentGrid::new(segment), streams));
             }
             let (_, grid, streams) = active.as_mut().expect("set above");
-            let values: [&[f64]; 3] = if segment.repaired() {
-                for b in buffers.iter_mut() {
-                    b.clear();
-                }
-                grid.push(part.t_s, &part.axes, &mut buffers)?;
-                [&buffers[0][..], &buffers[1][..], &buffers[2][..]]
-            } else {
-                part.axes
-            };
+            let values = grid.on_grid(part, &mut buffers)?;
             for ((stream, values), name) in streams.iter_mut().zip(values).zip(["x", "y", "z"]) {
                 stream
                     .push(values)
                     .map_err(|e| super::welch::rename_samples(e, name))?;
             }
-        }
-        first = end;
+            Ok(())
+        })?;
+        first += len;
         Ok(())
     })?;
     if let Some((s, _, streams)) = active.take() {
