@@ -1,8 +1,9 @@
 //! A stored stream read chunk by chunk, for the analyses that stream
 //! ([`analysis::replay`]): each pass reads the chunks the stream's identity covers
-//! in pages from the database, decodes one chunk at a time and calibrates it, so
-//! an analysis of an 8-hour stream holds a page of compressed chunks and one
-//! decoded chunk, not the stream.
+//! in pages from the database (only their headers when a pass needs the times and
+//! those are uniform), decodes and calibrates them on a second thread a few chunks
+//! ahead of the analysis, so an analysis of an 8-hour stream holds a page of
+//! compressed chunks and a few decoded ones, not the stream.
 
 use analysis::exposure::{CLIPPING_FRACTION, ClippingCount};
 use analysis::replay::{Columns, Piece, Replay};
