@@ -31,11 +31,19 @@ pub struct AnalysisKey<'a> {
     pub software_version: &'a str,
 }
 
+/// Revision of the analysis methods, in every cache key beside the software
+/// version: raised when a method changes its numbers within one version, so that
+/// results stored before are computed again rather than served. 2: the start level
+/// removed before weighting is the mean of a segment's first settling time (it was
+/// the segment's mean), the analyses read stored streams piece by piece.
+pub const METHOD_REVISION: u32 = 2;
+
 impl AnalysisKey<'_> {
-    /// The unique cache key: kind, parameters, input hash and version.
+    /// The unique cache key: kind, parameters, input hash, version and
+    /// [`METHOD_REVISION`].
     pub fn cache_key(&self) -> String {
         crate::auth::secret_hash(&format!(
-            "{}|{}|{}|{}",
+            "{}|{}|{}|{}|r{METHOD_REVISION}",
             self.kind, self.parameters, self.input_hash, self.software_version
         ))
     }
