@@ -174,6 +174,58 @@ impl Replay for InMemory<'_> {
     }
 }
 
+/// The samples of a record fed in pieces that a block-wise stream still needs:
+/// x[from … received), the rest dropped as the stream moves on (the weighting's
+/// overlap-save blocks, Welch's pairs of segments).
+#[derive(Debug, Default)]
+pub(crate) struct KeptSamples {
+    kept: Vec<f64>,
+    /// Record index of the first kept sample.
+    pub(crate) from: usize,
+    /// Samples of the record received so far.
+    pub(crate) received: usize,
+}
+
+impl KeptSamples {
+    /// x[i], for `from ≤ i < received`.
+    pub(crate) fn at(&self, i: usize) -> f64 {
+        self.kept[i - self.from]
+    }
+
+    /// x[start … start + len), all kept.
+    pub(crate) fn slice(&self, start: usize, len: usize) -> &[f64] {
+        &self.kept[start - self.from..start - self.from + len]
+    }
+
+    /// The kept samples followed by `fresh` (the next ones), for a block that
+    /// straddles them; [`Self::unextend`] takes `fresh` back out.
+    pub(crate) fn extend(&mut self, fresh: &[f64]) {
+        self.kept.extend_from_slice(fresh);
+    }
+
+    /// Undoes [`Self::extend`]: back to x[from … received).
+    pub(crate) fn unextend(&mut self) {
+        self.kept.truncate(self.received - self.from);
+    }
+
+    /// `samples` (x[received …]) received; keeps x[keep_from …] of what is known
+    /// (clamped to it).
+    pub(crate) fn advance(&mut self, samples: &[f64], keep_from: usize) {
+        let available = self.received + samples.len();
+        let keep_from = keep_from.min(available);
+        if keep_from >= self.received {
+            self.kept.clear();
+            self.kept
+                .extend_from_slice(&samples[keep_from - self.received..]);
+        } else {
+            self.kept.drain(..keep_from - self.from);
+            self.kept.extend_from_slice(samples);
+        }
+        self.from = keep_from;
+        self.received = available;
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

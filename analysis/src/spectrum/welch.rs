@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 use super::planner::{PairedPowerTransform, SegmentTransform, SpectrumPlanner, one_sided_factor};
 use super::window::{Detrend, Window};
+use crate::replay::KeptSamples;
 use crate::signal::{Triaxial, check_finite};
 use crate::units::SampleRate;
 use crate::{Error, Result};
@@ -214,10 +215,7 @@ pub struct WelchStream {
     segments: usize,
     /// The next segment to accumulate (even: pairs go (0, 1), (2, 3), …).
     next: usize,
-    /// Samples kept from `kept_from` on.
-    kept: Vec<f64>,
-    kept_from: usize,
-    received: usize,
+    kept: KeptSamples,
 }
 
 impl WelchStream {
@@ -245,9 +243,7 @@ impl WelchStream {
             ),
             segments: config.segment_count(len),
             next: 0,
-            kept: Vec::new(),
-            kept_from: 0,
-            received: 0,
+            kept: KeptSamples::default(),
         })
     }
 
@@ -265,12 +261,12 @@ impl WelchStream {
         if let Some(i) = samples.iter().position(|v| !v.is_finite()) {
             return Err(Error::NonFinite {
                 parameter: "samples".into(),
-                index: self.received + i,
+                index: self.kept.received + i,
             });
         }
         let (len, step) = (self.config.segment_len, self.config.step());
-        let available = self.received + samples.len();
-        let whole_in_new = |start: usize| start >= self.received;
+        let received = self.kept.received;
+        let available = received + samples.len();
         while self.next < self.segments {
             let pair = self.next + 1 < self.segments;
             let last = if pair { self.next + 1 } else { self.next };
@@ -278,35 +274,23 @@ impl WelchStream {
                 break;
             }
             let (a0, b0) = (self.next * step, (self.next + 1) * step);
-            if whole_in_new(a0) {
-                let a = &samples[a0 - self.received..a0 - self.received + len];
-                let b = pair.then(|| &samples[b0 - self.received..b0 - self.received + len]);
+            if a0 >= received {
+                let a = &samples[a0 - received..a0 - received + len];
+                let b = pair.then(|| &samples[b0 - received..b0 - received + len]);
                 self.transform.accumulate(a, b)?;
             } else {
                 // The pair starts in the kept samples: join them with the new ones.
                 let end = (last * step + len).min(available);
-                self.kept
-                    .extend_from_slice(&samples[..end.max(self.received) - self.received]);
-                let at = |start: usize| start - self.kept_from;
-                let a = &self.kept[at(a0)..at(a0) + len];
-                let b = pair.then(|| &self.kept[at(b0)..at(b0) + len]);
+                self.kept.extend(&samples[..end.max(received) - received]);
+                let a = self.kept.slice(a0, len);
+                let b = pair.then(|| self.kept.slice(b0, len));
                 self.transform.accumulate(a, b)?;
-                self.kept.truncate(self.received - self.kept_from);
+                self.kept.unextend();
             }
             self.next += 2;
         }
         // Keep what the next pair reads.
-        let keep_from = (self.next * step).min(available);
-        if keep_from >= self.received {
-            self.kept.clear();
-            self.kept
-                .extend_from_slice(&samples[keep_from - self.received..]);
-        } else {
-            self.kept.drain(..keep_from - self.kept_from);
-            self.kept.extend_from_slice(samples);
-        }
-        self.kept_from = keep_from;
-        self.received = available;
+        self.kept.advance(samples, self.next * step);
         Ok(())
     }
 
@@ -320,7 +304,7 @@ impl WelchStream {
             return Err(Error::InsufficientData {
                 parameter: "samples".into(),
                 needed: self.segments * self.config.step() + self.config.overlap_len,
-                got: self.received,
+                got: self.kept.received,
             });
         }
         let n = self.config.segment_len;

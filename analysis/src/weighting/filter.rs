@@ -68,6 +68,7 @@ use rustfft::num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
 
 use super::Weighting;
+use crate::replay::KeptSamples;
 use crate::units::{Hertz, SampleRate};
 use crate::{Error, Result};
 
@@ -511,10 +512,7 @@ pub(crate) struct WeightedStream<'f> {
     convolver: ConvolverRef<'f>,
     len: usize,
     shift: usize,
-    /// x[kept_from … received).
-    kept: Vec<f64>,
-    kept_from: usize,
-    received: usize,
+    kept: KeptSamples,
     /// z0 of the next block.
     z0: usize,
     block: Vec<Complex64>,
@@ -535,9 +533,7 @@ impl<'f> WeightedStream<'f> {
         Self {
             len,
             shift,
-            kept: Vec::new(),
-            kept_from: 0,
-            received: 0,
+            kept: KeptSamples::default(),
             z0: shift,
             block: vec![zero; n_fft / 2],
             window: Vec::new(),
@@ -550,20 +546,21 @@ impl<'f> WeightedStream<'f> {
     /// The next `samples` of the record (beyond its length they are ignored);
     /// every block they complete goes to `sink`.
     pub(crate) fn push(&mut self, samples: &[f64], sink: &mut impl FnMut(usize, &mut [f64])) {
-        let samples = &samples[..samples.len().min(self.len - self.received)];
+        let received = self.kept.received;
+        let samples = &samples[..samples.len().min(self.len - received)];
         let history = self.convolver.taps_len - 1;
         let n_fft = self.convolver.block_len;
         let valid = n_fft - history;
-        let available = self.received + samples.len();
+        let available = received + samples.len();
         while self.z0 < self.shift + self.len {
             let start = self.z0 as isize - history as isize;
             let end = (start + n_fft as isize).min(self.len as isize).max(0) as usize;
             if end > available {
                 break;
             }
-            if start >= self.received as isize {
+            if start >= received as isize {
                 // The whole window is in the new piece (or past the record's end).
-                fill_packed(&mut self.block, samples, start - self.received as isize);
+                fill_packed(&mut self.block, samples, start - received as isize);
             } else {
                 self.fill_window(start, samples);
                 fill_packed(&mut self.block, &self.window, 0);
@@ -572,22 +569,12 @@ impl<'f> WeightedStream<'f> {
         }
         // Keep what the next block reads: x[max(0, z0 − history) … available).
         let next_start = (self.z0 as isize - history as isize).max(0) as usize;
-        let keep_from = next_start.min(available);
-        if keep_from >= self.received {
-            self.kept.clear();
-            self.kept
-                .extend_from_slice(&samples[keep_from - self.received..]);
-        } else {
-            self.kept.drain(..keep_from - self.kept_from);
-            self.kept.extend_from_slice(samples);
-        }
-        self.kept_from = keep_from;
-        self.received = available;
+        self.kept.advance(samples, next_start);
     }
 
     /// The blocks left once every sample was pushed (missing samples count as zeros).
     pub(crate) fn finish(mut self, sink: &mut impl FnMut(usize, &mut [f64])) {
-        let missing = self.len - self.received;
+        let missing = self.len - self.kept.received;
         if missing > 0 {
             self.push(&vec![0.0; missing], sink);
         }
@@ -606,10 +593,11 @@ impl<'f> WeightedStream<'f> {
                 continue;
             }
             let i = i as usize;
-            *w = if i < self.received {
-                self.kept[i - self.kept_from]
-            } else if i - self.received < fresh.len() {
-                fresh[i - self.received]
+            let received = self.kept.received;
+            *w = if i < received {
+                self.kept.at(i)
+            } else if i - received < fresh.len() {
+                fresh[i - received]
             } else {
                 0.0
             };
