@@ -212,16 +212,16 @@ fn parse_file(
     format: crate::ingest::parse::FormatChoice,
     nominal_rate: Option<analysis::units::SampleRate>,
 ) -> anyhow::Result<crate::ingest::parse::ParsedCapture> {
-    use crate::ingest::parse::{ParseOptions, parse_bytes};
-    let bytes = std::fs::read(file).with_context(|| format!("reading {}", file.display()))?;
-    Ok(parse_bytes(
-        &bytes,
-        ParseOptions {
-            format,
-            nominal_rate,
-            ..Default::default()
-        },
-    ))
+    use crate::ingest::parse::{ParseOptions, parse_reader};
+    let reading = || format!("reading {}", file.display());
+    let handle = std::fs::File::open(file).with_context(reading)?;
+    let len = handle.metadata().ok().map(|m| m.len());
+    let options = ParseOptions {
+        format,
+        nominal_rate,
+        ..Default::default()
+    };
+    parse_reader(handle, len, options).with_context(reading)
 }
 
 fn sample_rate_arg(hz: Option<f64>) -> anyhow::Result<Option<analysis::units::SampleRate>> {

@@ -19,7 +19,7 @@
 use super::fields::{number_reason, split_fields};
 use super::number::{is_number_byte, parse_number, parse_plain, parse_printed};
 use super::timebase::DeviceClock;
-use super::{DecimalSeparator, FieldSeparator, LineKind, PrintedUnit, RawSample, RejectReason};
+use super::{DecimalSeparator, FieldSeparator, LineKind, PrintedUnit, RejectReason};
 
 /// What a header (or plotter label) names.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -92,6 +92,90 @@ pub(crate) struct CsvLayout {
     /// True when the unit (or clock) was not declared and had to be assumed.
     pub assumed: bool,
     pub header: Option<String>,
+}
+
+/// Columns a [`RowReader`] reads; wider layouts take the general path.
+pub(crate) const MAX_PLAIN_COLUMNS: usize = 16;
+
+/// A CSV row of bare numbers, read in one pass: what [`CsvLayout::classify`] makes of
+/// it, in the few numbers the parser keeps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PlainRow {
+    /// x, y, z as printed (before the unit's factor).
+    pub axes: [f64; 3],
+    /// The time column as printed, if the layout has one.
+    pub time: Option<f64>,
+    /// The finest decimal grid among the axes (see `number.rs`).
+    pub finest_grid: u8,
+    /// Axes on no grid.
+    pub off_grid: u8,
+}
+
+/// What a column is to the [`RowReader`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Slot {
+    Axis(usize),
+    Time,
+    /// A column the parser does not keep (pandas' index, a temperature).
+    Skip,
+    /// Past the layout's last column: the row has too many fields.
+    Beyond,
+}
+
+/// Reads the rows that make up nearly every CSV capture, fields of bare numbers, in
+/// one pass over their bytes ([`RowReader::read`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct RowReader {
+    separator: u8,
+    decimal: DecimalSeparator,
+    slots: [Slot; MAX_PLAIN_COLUMNS + 1],
+}
+
+impl RowReader {
+    /// The row, as [`CsvLayout::classify`] reads it. `None` sends the line to the
+    /// general path (`Parser::handle_line`, then `classify`): headers, events, quoted
+    /// or spaced fields, words, a Serial Monitor prefix, a wrong field count, anything
+    /// to reject with a reason.
+    pub fn read(&self, line: &[u8]) -> Option<PlainRow> {
+        let mut row = PlainRow {
+            axes: [0.0; 3],
+            time: None,
+            finest_grid: 0,
+            off_grid: 0,
+        };
+        let mut rest = line;
+        let mut column = 0;
+        loop {
+            let len = match self.slots[column] {
+                Slot::Beyond => return None,
+                Slot::Skip => rest
+                    .iter()
+                    .position(|&b| b == self.separator || !is_number_byte(b))
+                    .unwrap_or(rest.len()),
+                Slot::Time => {
+                    let (number, len) = parse_plain(rest, self.decimal)?;
+                    row.time = Some(number.value);
+                    len
+                }
+                Slot::Axis(axis) => {
+                    let (number, len) = parse_plain(rest, self.decimal)?;
+                    row.axes[axis] = number.value;
+                    match number.grid {
+                        Some(grid) => row.finest_grid = row.finest_grid.max(grid),
+                        None => row.off_grid += 1,
+                    }
+                    len
+                }
+            };
+            column += 1;
+            match rest.get(len) {
+                None => break,
+                Some(&b) if b == self.separator => rest = &rest[len + 1..],
+                Some(_) => return None,
+            }
+        }
+        (self.slots[column] == Slot::Beyond).then_some(row)
+    }
 }
 
 const SEPARATORS: [FieldSeparator; 3] = [
@@ -194,63 +278,32 @@ impl CsvLayout {
             .map(|(_, clock)| clock.unwrap_or(DeviceClock::Millis))
     }
 
-    /// A data row whose fields are all bare numbers, read in one pass over its bytes:
-    /// what [`CsvLayout::classify`] makes of it, for the rows that make up nearly every
-    /// capture. Only once the first row has settled the decimal mark, the unit and the
-    /// clock. `None` sends the line to the general path (`Parser::handle_line`, then
-    /// `classify`): headers, events, quoted or spaced fields, words, a Serial Monitor
-    /// prefix, a wrong field count, anything to reject with a reason.
-    pub fn plain_row(&self, line: &[u8]) -> Option<RawSample> {
-        if !self.plain_row_ready() {
+    /// The one-pass reader of this layout's rows of bare numbers, once the first row
+    /// has settled the decimal mark, the unit and the clock (`None` before, and for a
+    /// layout of more than [`MAX_PLAIN_COLUMNS`] columns).
+    pub fn row_reader(&self) -> Option<RowReader> {
+        if !self.plain_row_ready() || self.columns > MAX_PLAIN_COLUMNS {
             return None;
         }
-        let decimal = self.decimal?;
-        let time_index = self.time.map(|(index, _)| index);
-        let separator = self.separator.char() as u8;
-        let mut wanted = [None; 4];
-        let mut count = 0;
-        let mut rest = line;
-        loop {
-            let slot = self
-                .axes
-                .iter()
-                .position(|&a| a == count)
-                .or_else(|| (time_index == Some(count)).then_some(3));
-            let len = match slot {
-                Some(slot) => {
-                    let (printed, len) = parse_plain(rest, decimal)?;
-                    wanted[slot] = Some(printed);
-                    len
-                }
-                None => rest
-                    .iter()
-                    .position(|&b| b == separator || !is_number_byte(b))
-                    .unwrap_or(rest.len()),
-            };
-            count += 1;
-            match rest.get(len) {
-                None => break,
-                Some(&b) if b == separator => rest = &rest[len + 1..],
-                Some(_) => return None,
-            }
+        let mut slots = [Slot::Beyond; MAX_PLAIN_COLUMNS + 1];
+        for slot in &mut slots[..self.columns] {
+            *slot = Slot::Skip;
         }
-        if count != self.columns {
-            return None;
+        if let Some((index, _)) = self.time {
+            slots[index] = Slot::Time;
         }
-        let [Some(x), Some(y), Some(z), time] = wanted else {
-            return None;
-        };
-        if time_index.is_some() && time.is_none() {
-            return None;
+        for (axis, &index) in self.axes.iter().enumerate() {
+            slots[index] = Slot::Axis(axis);
         }
-        Some(RawSample {
-            axes: [x, y, z],
-            device_time: time,
+        Some(RowReader {
+            separator: self.separator.char() as u8,
+            decimal: self.decimal?,
+            slots,
         })
     }
 
     /// True once a row has settled the decimal mark, the unit and the clock, so that
-    /// [`CsvLayout::plain_row`] reads rows.
+    /// [`CsvLayout::row_reader`] reads rows.
     pub fn plain_row_ready(&self) -> bool {
         self.decimal.is_some() && self.unit.is_some() && !matches!(self.time, Some((_, None)))
     }
@@ -390,6 +443,14 @@ mod tests {
             (&pandas, "a7,0.017,1,2,3", false),
             (&pandas, "", false),
             (&pandas, "17,0.017,1e999,2,3", false),
+            (
+                &pandas,
+                "17,0.017,1.2246468e-16,-0.0,0.30000000000000004",
+                true,
+            ),
+            (&pandas, "17,0.017,12345678901234567890123,2,3", false),
+            (&pandas, "17,0.017,1e000001,2,3", false),
+            (&pandas, "17,0.017,1.5e,2,3", false),
             (&excel, "0,002;-1,5E-03;0,25;1", true),
             (&excel, "0.002;-1.5;0.25;1", false),
             (&excel, "0,002;-0,12;\"0,5\";1,0", false),
@@ -399,10 +460,21 @@ mod tests {
                 LineKind::Sample(sample) => Some(sample),
                 _ => None,
             };
-            let read = layout.plain_row(line.as_bytes());
+            let read = layout.row_reader().unwrap().read(line.as_bytes());
             assert_eq!(read.is_some(), plain, "{line:?}");
-            if read.is_some() {
-                assert_eq!(read, expected, "{line:?}");
+            if let Some(row) = read {
+                let sample = expected.unwrap();
+                assert_eq!(row.axes, sample.axes.map(|a| a.value()), "{line:?}");
+                assert_eq!(row.time, sample.device_time.map(|t| t.value()), "{line:?}");
+                let grids = sample.axes.map(|a| a.grid_decimals());
+                assert_eq!(
+                    row.finest_grid,
+                    grids.iter().flatten().copied().max().unwrap_or(0)
+                );
+                assert_eq!(
+                    usize::from(row.off_grid),
+                    grids.iter().filter(|g| g.is_none()).count()
+                );
                 assert_eq!(
                     &classified, layout,
                     "a plain row changes no layout: {line:?}"
@@ -411,6 +483,6 @@ mod tests {
         }
         // Before the first row has settled the unit and the decimal mark: none.
         let fresh = parse_header("t_ms,x,y,z").unwrap();
-        assert_eq!(fresh.plain_row(b"12,69,103,267"), None);
+        assert!(fresh.row_reader().is_none());
     }
 }

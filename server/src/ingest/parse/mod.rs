@@ -57,7 +57,6 @@ mod tutorial;
 mod tests;
 
 use std::collections::BTreeMap;
-use std::io::BufRead;
 
 use analysis::units::{STANDARD_GRAVITY_M_S2, SampleRate};
 use serde::{Deserialize, Serialize};
@@ -703,77 +702,104 @@ impl Parser {
         self.feed_chunk(bytes, None);
     }
 
-    /// As [`Parser::feed`], reading the rows of a large CSV chunk on `threads` threads.
+    /// As [`Parser::feed`], reading the rows of a large CSV chunk on `threads` threads
+    /// (see [`Parser::read_in_parallel`]); the result is the same.
+    pub fn feed_in_parallel(&mut self, bytes: &[u8], threads: usize) {
+        self.read_in_parallel(bytes, Some(bytes.len() as u64), threads)
+            .expect("reading a slice cannot fail");
+    }
+
+    /// Reads `reader` to its end as [`Parser::feed`] would take its bytes, the rows of a
+    /// CSV on `threads` threads. `expected_len` (bytes, when known) sizes the sample
+    /// columns once.
     ///
     /// The first [`PARALLEL_HEAD_BYTES`] go through [`Parser::feed`] (the format is
-    /// detected and the first row settles the layout). The rest, cut into blocks of
-    /// [`PARALLEL_BLOCK_BYTES`] just after a line feed, is read ahead by the threads,
-    /// each taking every `threads`-th block: lines are split and rows of bare numbers
-    /// parsed there. This thread then takes the blocks in order and handles each line
-    /// as [`Parser::feed`] would (numbering, the clock, duplicates, segments, every
-    /// other line through the general path), so the result is the same; the threads
-    /// stay at most two blocks ahead of it, so memory stays bounded. Anything but a
-    /// settled CSV, or one thread, is fed as one chunk.
-    pub fn feed_in_parallel(&mut self, bytes: &[u8], threads: usize) {
-        let head = cut_after_line_feed(bytes, PARALLEL_HEAD_BYTES.min(bytes.len()));
-        self.feed(&bytes[..head]);
-        let body_end = match memchr::memrchr(b'\n', &bytes[head..]) {
-            Some(last) => head + last + 1,
-            None => head,
-        };
-        let layout = match &self.grammar {
-            Some(Grammar::Csv(layout)) if layout.plain_row_ready() => layout.clone(),
-            _ => return self.feed(&bytes[head..]),
-        };
-        if threads < 2
-            || body_end - head < 2 * PARALLEL_BLOCK_BYTES
-            || !self.splitter.at_line_start()
-        {
-            return self.feed(&bytes[head..]);
+    /// detected and the first row settles the layout). The rest is read by one thread in
+    /// blocks of about [`PARALLEL_BLOCK_BYTES`], each cut just after its last line feed
+    /// (the partial line opens the next block), which the worker threads take in turn:
+    /// lines are split and rows of bare numbers read there. This thread then takes the
+    /// blocks in order and handles each line as [`Parser::feed`] would (numbering, the
+    /// clock, duplicates, segments, every other line through the general path), so the
+    /// result is the same. At most a few blocks are in flight: memory does not grow
+    /// with the capture, beyond its samples. Anything but a settled CSV, or one
+    /// thread, is fed chunk by chunk on this thread.
+    ///
+    /// # Errors
+    /// The reader's I/O error; what was read before it has been fed.
+    pub fn read_in_parallel(
+        &mut self,
+        mut reader: impl std::io::Read + Send,
+        expected_len: Option<u64>,
+        threads: usize,
+    ) -> std::io::Result<()> {
+        let mut head = vec![0; PARALLEL_HEAD_BYTES];
+        let read = read_up_to(&mut reader, &mut head)?;
+        self.feed(&head[..read]);
+        if read < head.len() {
+            return Ok(());
         }
-        let body = &bytes[head..body_end];
+        let rows = match &self.grammar {
+            Some(Grammar::Csv(layout)) => layout.row_reader().map(|rows| (layout.clone(), rows)),
+            _ => None,
+        };
+        let Some((layout, rows)) = rows.filter(|_| threads >= 2) else {
+            loop {
+                let read = read_up_to(&mut reader, &mut head)?;
+                self.feed(&head[..read]);
+                if read < head.len() {
+                    return Ok(());
+                }
+            }
+        };
         // As many rows again as the head's lines per byte promise: no regrowth.
-        let rows = (body.len() as f64 * self.splitter.lines() as f64 / head.max(1) as f64) as usize;
-        self.reserve(rows + rows / 16);
-        let mut blocks = Vec::new();
-        let mut start = 0;
-        while start < body.len() {
-            let end = cut_after_line_feed(body, (start + PARALLEL_BLOCK_BYTES).min(body.len()));
-            blocks.push(&body[start..end]);
-            start = end;
+        if let Some(len) = expected_len {
+            let body = len.saturating_sub(head.len() as u64) as f64;
+            let rows = (body * self.splitter.lines() as f64 / head.len() as f64) as usize;
+            self.reserve(rows + rows / 16);
         }
         std::thread::scope(|scope| {
-            let receivers: Vec<_> = (0..threads)
-                .map(|worker| {
-                    let (sender, receiver) = std::sync::mpsc::sync_channel(1);
-                    let (layout, blocks) = (&layout, &blocks);
+            let mut to_workers = Vec::new();
+            let from_workers: Vec<_> = (0..threads)
+                .map(|_| {
+                    let (send_block, blocks) = std::sync::mpsc::sync_channel::<Block>(1);
+                    let (send_read, read) = std::sync::mpsc::sync_channel(1);
+                    to_workers.push(send_block);
                     scope.spawn(move || {
-                        for block in blocks.iter().skip(worker).step_by(threads) {
-                            if sender.send(read_ahead(layout, block)).is_err() {
+                        for block in blocks {
+                            let lines = match block.whole_lines {
+                                true => read_ahead(&rows, &block.bytes),
+                                false => Vec::new(),
+                            };
+                            if send_read.send((block, lines)).is_err() {
                                 return;
                             }
                         }
                     });
-                    receiver
+                    read
                 })
                 .collect();
+            let cutter = scope.spawn(move || cut_blocks(reader, &to_workers));
             // A header that changes the layout (a reset into another sketch) makes the
             // rows read ahead with the old one stale: they take the general path.
             let mut stale = false;
-            for index in 0..blocks.len() {
-                let Ok(lines) = receivers[index % threads].recv() else {
+            for index in 0.. {
+                let Ok((block, lines)) = from_workers[index % threads].recv() else {
                     break;
                 };
+                if !block.whole_lines || !self.splitter.at_line_start() {
+                    self.feed(&block.bytes);
+                    continue;
+                }
                 for line in lines {
-                    let changes_layout = matches!(line, ReadAhead::Line(_));
-                    self.handle_read_ahead(line, stale);
+                    let changes_layout = line.row.is_none();
+                    self.handle_read_ahead(line, &block.bytes, stale);
                     if changes_layout && !stale {
                         stale = !matches!(&self.grammar, Some(Grammar::Csv(now)) if *now == layout);
                     }
                 }
             }
-        });
-        self.feed(&bytes[body_end..]);
+            cutter.join().expect("the block cutter does not panic")
+        })
     }
 
     /// Room for `additional` more samples.
@@ -788,14 +814,14 @@ impl Parser {
         }
     }
 
-    fn handle_read_ahead(&mut self, line: ReadAhead<'_>, stale: bool) {
+    fn handle_read_ahead(&mut self, line: ReadAhead, block: &[u8], stale: bool) {
         let number = self.splitter.number_next();
-        match line {
-            ReadAhead::Row(sample, bytes) if !stale => {
-                let text = std::str::from_utf8(bytes).unwrap_or_default();
-                self.apply_kind(number, LineKind::Sample(sample), text, None);
+        let bytes = &block[line.start as usize..line.end as usize];
+        match line.row {
+            Some(row) if !stale && self.takes_plain_rows(number) => {
+                self.accept_row(number, row, None, bytes);
             }
-            ReadAhead::Row(_, bytes) | ReadAhead::Line(bytes) => self.handle_line(RawLine {
+            _ => self.handle_line(RawLine {
                 number,
                 bytes: &bytes[..bytes.len().min(lines::MAX_LINE_BYTES)],
                 truncated: bytes.len() > lines::MAX_LINE_BYTES,
@@ -994,10 +1020,10 @@ impl Parser {
         // Nearly every line of a CSV capture is a row of bare numbers: read at once.
         if let Some(Grammar::Csv(layout)) = &self.grammar
             && !line.truncated
-            && let Some(sample) = layout.plain_row(line.bytes)
-            && let Ok(text) = std::str::from_utf8(line.bytes)
+            && self.takes_plain_rows(line.number)
+            && let Some(row) = layout.row_reader().and_then(|r| r.read(line.bytes))
         {
-            return self.apply_kind(line.number, LineKind::Sample(sample), text, line.arrival_s);
+            return self.accept_row(line.number, row, line.arrival_s, line.bytes);
         }
         if line.truncated {
             return self.reject(line.number, RejectReason::LineTooLong, line.bytes);
@@ -1145,17 +1171,37 @@ impl Parser {
         (0.0..=FIRST_LINE_MAX_STEP_S).contains(&step_s)
     }
 
+    /// True when a row of line `number` is accepted as it is read: no first line is
+    /// waiting for its successor to judge it (line 1 itself included), so
+    /// [`Parser::apply_kind`] would take it straight to [`Parser::accept`].
+    fn takes_plain_rows(&self, number: u64) -> bool {
+        number != 1 && self.held.is_none()
+    }
+
     fn accept(&mut self, number: u64, sample: RawSample, arrival_s: Option<f64>, text: &str) {
+        let grids = sample.axes.map(Printed::grid_decimals);
+        let row = csv::PlainRow {
+            axes: sample.axes.map(Printed::value),
+            time: sample.device_time.map(Printed::value),
+            finest_grid: grids.iter().flatten().copied().max().unwrap_or(0),
+            off_grid: grids.iter().filter(|grid| grid.is_none()).count() as u8,
+        };
+        self.accept_row(number, row, arrival_s, text.as_bytes());
+    }
+
+    /// Accepts a sample line (values as printed, the time column, their grids), or
+    /// rejects it: out of range, or a device time that goes back.
+    fn accept_row(&mut self, number: u64, row: csv::PlainRow, arrival_s: Option<f64>, text: &[u8]) {
         let Some(grammar) = self.grammar.as_ref() else {
-            return self.reject(number, RejectReason::FormatNotDetected, text.as_bytes());
+            return self.reject(number, RejectReason::FormatNotDetected, text);
         };
         let factor = self.unit_factor(grammar);
-        let values = sample.axes.map(|a| a.value() * factor);
+        let values = row.axes.map(|a| a * factor);
         if values
             .iter()
             .any(|v| v.abs() > MAX_ABS_G * STANDARD_GRAVITY_M_S2)
         {
-            return self.reject(number, RejectReason::ValueOutOfRange, text.as_bytes());
+            return self.reject(number, RejectReason::ValueOutOfRange, text);
         }
         let mut cause = if self.taken + self.timed == 0 && self.samples.line.is_empty() {
             Some(SegmentCause::CaptureStart)
@@ -1164,19 +1210,15 @@ impl Parser {
         } else {
             None
         };
-        if let (Some(clock), Some(time)) = (self.clock.as_mut(), sample.device_time) {
-            match clock.push(time.value()) {
+        if let (Some(clock), Some(time)) = (self.clock.as_mut(), row.time) {
+            match clock.push(time) {
                 ClockStep::Next(t) => self.device_s.push(t),
                 ClockStep::Restart(t) => {
                     cause = cause.or(Some(SegmentCause::ClockRestart));
                     self.device_s.push(t);
                 }
                 ClockStep::Backwards => {
-                    return self.reject(
-                        number,
-                        RejectReason::TimestampNotMonotonic,
-                        text.as_bytes(),
-                    );
+                    return self.reject(number, RejectReason::TimestampNotMonotonic, text);
                 }
             }
         }
@@ -1190,7 +1232,7 @@ impl Parser {
             });
             self.previous_axes = None;
         }
-        let printed = sample.axes.map(Printed::value);
+        let printed = row.axes;
         if self.previous_axes == Some(printed) {
             self.duplicates.samples += 1;
             self.run_length += 1;
@@ -1202,12 +1244,8 @@ impl Parser {
             self.run_length = 1;
         }
         self.previous_axes = Some(printed);
-        for axis in sample.axes {
-            match axis.grid_decimals() {
-                Some(decimals) => self.max_decimals = self.max_decimals.max(decimals),
-                None => self.off_grid_values += 1,
-            }
-        }
+        self.max_decimals = self.max_decimals.max(row.finest_grid);
+        self.off_grid_values += u64::from(row.off_grid);
         for (sum, value) in self.axis_sums.iter_mut().zip(values) {
             *sum += value;
         }
@@ -1454,65 +1492,106 @@ pub fn parse_bytes(bytes: &[u8], options: ParseOptions) -> ParsedCapture {
 /// Bytes of a capture read by [`Parser::feed`] alone before the rest is split among
 /// threads: enough for the detector and the first rows to settle the layout.
 const PARALLEL_HEAD_BYTES: usize = 64 << 10;
-/// Bytes each reading thread takes at a time.
+/// Bytes each reading thread takes at a time (a block ends at the last line feed in it).
 const PARALLEL_BLOCK_BYTES: usize = 2 << 20;
 
-/// A line read ahead by a worker thread of [`Parser::feed_in_parallel`].
-enum ReadAhead<'a> {
-    /// A row of bare numbers ([`csv::CsvLayout::plain_row`]).
-    Row(RawSample, &'a [u8]),
-    /// Any other line, for the general path.
-    Line(&'a [u8]),
+/// A block of a capture read by [`Parser::read_in_parallel`].
+struct Block {
+    bytes: Vec<u8>,
+    /// It ends just after a line feed (else: the capture's last bytes, or a run of
+    /// a block's length without one, fed as they are).
+    whole_lines: bool,
+}
+
+/// A line of a [`Block`] read ahead by a worker thread of [`Parser::read_in_parallel`].
+struct ReadAhead {
+    /// The row of bare numbers it holds ([`csv::RowReader::read`]); `None` for any
+    /// other line, left to the general path.
+    row: Option<csv::PlainRow>,
+    /// Its bytes in the block, without the terminator.
+    start: u32,
+    end: u32,
 }
 
 /// The lines of `block` (which ends with a line feed), each read as a plain row
 /// where it is one.
-fn read_ahead<'a>(layout: &csv::CsvLayout, block: &'a [u8]) -> Vec<ReadAhead<'a>> {
+fn read_ahead(rows: &csv::RowReader, block: &[u8]) -> Vec<ReadAhead> {
     let mut out = Vec::with_capacity(block.len() / 32);
-    let mut rest = block;
-    while let Some(end) = memchr::memchr2(b'\n', b'\r', rest) {
-        let line = &rest[..end];
-        out.push(
-            match (line.len() <= lines::MAX_LINE_BYTES)
-                .then(|| layout.plain_row(line))
-                .flatten()
-            {
-                Some(sample) => ReadAhead::Row(sample, line),
-                None => ReadAhead::Line(line),
-            },
-        );
-        let crlf = rest[end] == b'\r' && rest.get(end + 1) == Some(&b'\n');
-        rest = &rest[end + 1 + usize::from(crlf)..];
+    let mut at = 0;
+    while let Some(offset) = memchr::memchr2(b'\n', b'\r', &block[at..]) {
+        let end = at + offset;
+        let line = &block[at..end];
+        out.push(ReadAhead {
+            row: (line.len() <= lines::MAX_LINE_BYTES)
+                .then(|| rows.read(line))
+                .flatten(),
+            start: at as u32,
+            end: end as u32,
+        });
+        let crlf = block[end] == b'\r' && block.get(end + 1) == Some(&b'\n');
+        at = end + 1 + usize::from(crlf);
     }
-    debug_assert!(rest.is_empty(), "a block ends with a line feed");
+    debug_assert_eq!(at, block.len(), "a block ends with a line feed");
     out
 }
 
-/// Where `bytes` is best cut at or after `at`: just past the next line feed.
-fn cut_after_line_feed(bytes: &[u8], at: usize) -> usize {
-    match bytes.get(at..).and_then(|tail| memchr::memchr(b'\n', tail)) {
-        Some(offset) => at + offset + 1,
-        None => bytes.len(),
+/// Reads `reader` into blocks cut after their last line feed and hands them to the
+/// workers in turn; returns the reader's error, if any (the blocks before it are sent).
+fn cut_blocks(
+    mut reader: impl std::io::Read,
+    workers: &[std::sync::mpsc::SyncSender<Block>],
+) -> std::io::Result<()> {
+    use std::io::Read;
+    let mut carried = Vec::new();
+    for worker in workers.iter().cycle() {
+        let mut bytes = Vec::with_capacity(carried.len() + PARALLEL_BLOCK_BYTES);
+        bytes.append(&mut carried);
+        let block_bytes = PARALLEL_BLOCK_BYTES as u64;
+        let read = (&mut reader).take(block_bytes).read_to_end(&mut bytes)?;
+        let at_end = read < PARALLEL_BLOCK_BYTES;
+        let whole_lines = match memchr::memrchr(b'\n', &bytes) {
+            Some(last) if !at_end => {
+                carried = bytes.split_off(last + 1);
+                true
+            }
+            _ => bytes.last() == Some(&b'\n'),
+        };
+        if !bytes.is_empty() && worker.send(Block { bytes, whole_lines }).is_err() {
+            break;
+        }
+        if at_end {
+            break;
+        }
     }
+    Ok(())
 }
 
-/// Parses a capture from a reader, chunk by chunk.
+/// Reads until `buffer` is full or the reader ends; the bytes read.
+fn read_up_to(reader: &mut impl std::io::Read, buffer: &mut [u8]) -> std::io::Result<usize> {
+    let mut filled = 0;
+    while filled < buffer.len() {
+        match reader.read(&mut buffer[filled..]) {
+            Ok(0) => break,
+            Ok(n) => filled += n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(filled)
+}
+
+/// Parses a capture from a reader (a file), on every core the process may use (see
+/// [`Parser::read_in_parallel`]); `expected_len` is its length in bytes, when known.
 ///
 /// # Errors
 /// The reader's I/O error; what was read before it is lost.
 pub fn parse_reader(
-    mut reader: impl BufRead,
+    reader: impl std::io::Read + Send,
+    expected_len: Option<u64>,
     options: ParseOptions,
 ) -> std::io::Result<ParsedCapture> {
+    let threads = std::thread::available_parallelism().map_or(1, usize::from);
     let mut parser = Parser::new(options);
-    loop {
-        let chunk = reader.fill_buf()?;
-        if chunk.is_empty() {
-            break;
-        }
-        let len = chunk.len();
-        parser.feed(chunk);
-        reader.consume(len);
-    }
+    parser.read_in_parallel(reader, expected_len, threads)?;
     Ok(parser.finish())
 }

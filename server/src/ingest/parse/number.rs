@@ -130,12 +130,114 @@ fn parse_prefix(
     Ok((printed, number.len()))
 }
 
+/// A bare number as the row reader takes it: its value and decimal grid, as
+/// [`parse_number`] gives them for the same text.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Plain {
+    pub value: f64,
+    pub grid: Option<u8>,
+}
+
 /// A field that is a bare number (`-8.71113e-05`, `9,81` with a decimal comma) at the
-/// start of `text`, with the bytes it spans: no quotes, no leading spaces, no words.
-/// `None` for anything else; the caller then takes the general path
-/// ([`parse_number`]), which names the reason.
-pub(crate) fn parse_plain(text: &[u8], decimal: DecimalSeparator) -> Option<(Printed, usize)> {
-    parse_prefix(text, Some(decimal)).ok()
+/// start of `text`, read in one pass over its bytes, with the bytes it spans: no
+/// quotes, no leading spaces, no words, at most 19 significant digits and a
+/// five-digit exponent (what every exporter prints). `None` for anything else; the
+/// caller then takes the general path ([`parse_number`]), which reads every number
+/// std reads and names the reason for the rest. Where both answer they agree: the
+/// value is Clinger's one correctly rounded operation when the digits allow it, else
+/// fast-float2's, and the grid is [`Scan::grid`]'s rule.
+pub(crate) fn parse_plain(text: &[u8], decimal: DecimalSeparator) -> Option<(Plain, usize)> {
+    let mark = match decimal {
+        DecimalSeparator::Point => b'.',
+        DecimalSeparator::Comma => b',',
+    };
+    let signed = matches!(text.first(), Some(b'-' | b'+'));
+    let start = usize::from(signed);
+    let mut mantissa = 0u64;
+    let integer_end = digit_run(text, start, &mut mantissa);
+    let mut end = integer_end;
+    let mut fraction_len = 0;
+    let marked = text.get(integer_end) == Some(&mark);
+    if marked {
+        end = digit_run(text, integer_end + 1, &mut mantissa);
+        fraction_len = end - integer_end - 1;
+    }
+    let integer_len = integer_end - start;
+    let total = integer_len + fraction_len;
+    if total == 0 {
+        return None;
+    }
+    let mut exponent: i64 = 0;
+    if let Some(b'e' | b'E') = text.get(end) {
+        let exponent_signed = matches!(text.get(end + 1), Some(b'-' | b'+'));
+        let digits_start = end + 1 + usize::from(exponent_signed);
+        let mut i = digits_start;
+        while let Some(&d) = text.get(i)
+            && d.is_ascii_digit()
+        {
+            if i - digits_start == 5 {
+                return None;
+            }
+            exponent = exponent * 10 + i64::from(d - b'0');
+            i += 1;
+        }
+        if i == digits_start {
+            return None;
+        }
+        if text[end + 1] == b'-' {
+            exponent = -exponent;
+        }
+        end = i;
+    }
+    // Zeros before the first non-zero digit of integer ++ fraction.
+    let digit = |k: usize| match k < integer_len {
+        true => text[start + k],
+        false => text[start + k + 1],
+    };
+    let mut leading = 0;
+    while leading < total && digit(leading) == b'0' {
+        leading += 1;
+    }
+    let mantissa_digits = total - leading;
+    if mantissa_digits > 19 {
+        return None;
+    }
+    // The mantissa holds exactly the digits from the first non-zero one: its
+    // trailing decimal zeros are the printed ones.
+    let mut trailing_zeros = 0;
+    if mantissa != 0 {
+        let mut m = mantissa;
+        while m % 10 == 0 {
+            m /= 10;
+            trailing_zeros += 1;
+        }
+    }
+    let decimals = fraction_len as i64 - exponent;
+    let significant = match mantissa {
+        0 => 0,
+        _ => mantissa_digits as i64 - trailing_zeros,
+    };
+    let grid = grid_of(significant, trailing_zeros, decimals);
+    let number = &text[..end];
+    let magnitude = match mantissa {
+        0 => Some(0.0),
+        m if m <= 1 << 53 => EXACT_POWERS_OF_TEN
+            .get(decimals.unsigned_abs() as usize)
+            .map(|&power| match decimals > 0 {
+                true => m as f64 / power,
+                false => m as f64 * power,
+            }),
+        _ => None,
+    };
+    let value = match magnitude {
+        Some(magnitude) if text[0] == b'-' => -magnitude,
+        Some(magnitude) => magnitude,
+        None => match decimal {
+            DecimalSeparator::Comma if marked => convert_with_point(number, integer_end)?,
+            _ => fast_float2::parse::<f64, _>(number).ok()?,
+        },
+    };
+    value.is_finite().then_some((Plain { value, grid }, end))
 }
 
 /// A byte a printed number may hold (digits, sign, marks, exponent).
@@ -211,19 +313,26 @@ impl Scan {
     /// The grid closest to the printed decimals on which the value is an
     /// integer of at most [`MAX_GRID_DIGITS`] digits, at most [`MAX_GRID_DECIMALS`].
     fn grid(&self) -> Option<u8> {
-        let max = i64::from(MAX_GRID_DECIMALS);
-        if self.significant == 0 {
-            return u8::try_from(self.decimals.clamp(0, max)).ok();
-        }
-        // value = m × 10^(z − d) with m of s digits; on grid g it is m × 10^(z − d + g).
-        let finest = (self.decimals - self.trailing_zeros).max(0);
-        let coarsest_fit = MAX_GRID_DIGITS - self.significant - self.trailing_zeros + self.decimals;
-        let grid = self.decimals.clamp(0, max).min(coarsest_fit);
-        if grid >= finest {
-            u8::try_from(grid).ok()
-        } else {
-            None
-        }
+        grid_of(self.significant, self.trailing_zeros, self.decimals)
+    }
+}
+
+/// The grid closest to `decimals` printed decimals on which a value of `significant`
+/// significant digits followed by `trailing_zeros` zeros is an integer of at most
+/// [`MAX_GRID_DIGITS`] digits, at most [`MAX_GRID_DECIMALS`]; `None` when there is none.
+fn grid_of(significant: i64, trailing_zeros: i64, decimals: i64) -> Option<u8> {
+    let max = i64::from(MAX_GRID_DECIMALS);
+    if significant == 0 {
+        return u8::try_from(decimals.clamp(0, max)).ok();
+    }
+    // value = m × 10^(z − d) with m of s digits; on grid g it is m × 10^(z − d + g).
+    let finest = (decimals - trailing_zeros).max(0);
+    let coarsest_fit = MAX_GRID_DIGITS - significant - trailing_zeros + decimals;
+    let grid = decimals.clamp(0, max).min(coarsest_fit);
+    if grid >= finest {
+        u8::try_from(grid).ok()
+    } else {
+        None
     }
 }
 

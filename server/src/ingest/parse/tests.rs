@@ -464,7 +464,7 @@ mod printed_floats;
 mod numbers_as_printed {
     use super::printed_floats::all_printings;
     use crate::ingest::parse::DecimalSeparator;
-    use crate::ingest::parse::number::{NumberError, parse_number, parse_printed};
+    use crate::ingest::parse::number::{NumberError, parse_number, parse_plain, parse_printed};
     use proptest::prelude::*;
 
     fn check(value: f64) -> Result<(), TestCaseError> {
@@ -477,6 +477,25 @@ mod numbers_as_printed {
                 "{}",
                 text
             );
+            // The one-pass reader of CSV rows: where it answers (up to 19 significant
+            // digits), the same value and grid as the general path, over the whole text.
+            let general = parse_printed(&text).expect("parsed above");
+            if let Some((plain, len)) = parse_plain(text.as_bytes(), DecimalSeparator::Point) {
+                prop_assert_eq!(len, text.len(), "{}", text);
+                prop_assert_eq!(plain.value.to_bits(), expected.to_bits(), "{}", text);
+                prop_assert_eq!(plain.grid, general.grid_decimals(), "{}", text);
+            } else {
+                let digits = text.bytes().take_while(|b| !matches!(b, b'e' | b'E'));
+                let significant = digits
+                    .filter(u8::is_ascii_digit)
+                    .skip_while(|&d| d == b'0')
+                    .count();
+                prop_assert!(significant > 19, "{} is left to the general path", text);
+            }
+            let comma_text = text.replace('.', ",");
+            if let Some((plain, _)) = parse_plain(comma_text.as_bytes(), DecimalSeparator::Comma) {
+                prop_assert_eq!(plain.value.to_bits(), expected.to_bits(), "{}", comma_text);
+            }
             // The same text with a decimal comma, quoted and padded as a spreadsheet writes it.
             let comma = format!(" \"{}\" ", text.replace('.', ","));
             let got = parse_number(comma.as_bytes(), Some(DecimalSeparator::Comma));
@@ -660,6 +679,62 @@ fn parallel_reading_matches_one_thread() {
         let mut parser = Parser::new(ParseOptions::default());
         parser.feed_in_parallel(bytes, threads);
         assert_eq!(parser.finish(), one, "{threads} threads");
+    }
+    // Read from a reader that hands out odd-sized pieces (a pipe, a socket), with and
+    // without the length known.
+    for (piece, expected_len) in [(997, None), (65_537, Some(bytes.len() as u64))] {
+        let mut parser = Parser::new(ParseOptions::default());
+        let reader = Trickle { bytes, piece };
+        parser.read_in_parallel(reader, expected_len, 2).unwrap();
+        assert_eq!(parser.finish(), one, "pieces of {piece} bytes");
+    }
+}
+
+/// A run of garbage without a line feed longer than a reading block, and a file that
+/// ends without one: read on several threads as on one.
+#[test]
+fn parallel_reading_takes_blocks_without_line_feeds() {
+    let mut csv = String::from("t_s,x_g,y_g,z_g\n");
+    for i in 0..150_000 {
+        csv += &format!("{:?},0.01,-0.02,1.0{}\n", f64::from(i) * 1e-3, i % 10);
+        if i == 40_000 {
+            csv += &"#".repeat(PARALLEL_BLOCK_BYTES + 12_345);
+            csv += "\n";
+        }
+    }
+    csv += "150.0,0.01,-0.02";
+    let bytes = csv.as_bytes();
+    let mut one = Parser::new(ParseOptions::default());
+    one.feed(bytes);
+    let one = one.finish();
+    assert_eq!(one.accepted, 150_000);
+    assert_eq!(one.rejected_count, 3, "{:?}", one.rejected);
+    let mut parser = Parser::new(ParseOptions::default());
+    parser
+        .read_in_parallel(
+            Trickle {
+                bytes,
+                piece: 1 << 20,
+            },
+            None,
+            2,
+        )
+        .unwrap();
+    assert_eq!(parser.finish(), one);
+}
+
+/// A reader that returns at most `piece` bytes per call.
+struct Trickle<'a> {
+    bytes: &'a [u8],
+    piece: usize,
+}
+
+impl std::io::Read for Trickle<'_> {
+    fn read(&mut self, buffer: &mut [u8]) -> std::io::Result<usize> {
+        let n = buffer.len().min(self.piece).min(self.bytes.len());
+        buffer[..n].copy_from_slice(&self.bytes[..n]);
+        self.bytes = &self.bytes[n..];
+        Ok(n)
     }
 }
 
