@@ -362,6 +362,9 @@ pub enum WarningCode {
     /// Samples were timed as they streamed in, and the capture then changed how its
     /// samples are timed (a time column that appears or disappears).
     TimeBaseChanged,
+    /// The device clock is printed coarser than the sampling (`%.6g` seconds past
+    /// 1000 s, `millis()` above 1 kHz): many consecutive samples share a stamp.
+    TimestampsQuantised,
 }
 
 /// A warning with its explanation.
@@ -608,6 +611,8 @@ pub struct Parser {
     options: ParseOptions,
     splitter: LineSplitter,
     grammar: Option<Grammar>,
+    /// The reader of the CSV layout's rows of bare numbers, once settled.
+    plain_rows: Option<csv::RowReader>,
     pending: Vec<Pending>,
     held: Option<Held>,
     day_clock: DayClock,
@@ -666,6 +671,7 @@ impl Parser {
             options,
             splitter: LineSplitter::new(),
             grammar: None,
+            plain_rows: None,
             pending: Vec::new(),
             held: None,
             day_clock: DayClock::default(),
@@ -1018,10 +1024,10 @@ impl Parser {
 
     fn handle_line(&mut self, line: RawLine<'_>) {
         // Nearly every line of a CSV capture is a row of bare numbers: read at once.
-        if let Some(Grammar::Csv(layout)) = &self.grammar
+        if let Some(rows) = &self.plain_rows
             && !line.truncated
             && self.takes_plain_rows(line.number)
-            && let Some(row) = layout.row_reader().and_then(|r| r.read(line.bytes))
+            && let Some(row) = rows.read(line.bytes)
         {
             return self.accept_row(line.number, row, line.arrival_s, line.bytes);
         }
@@ -1090,6 +1096,11 @@ impl Parser {
             return self.reject(number, RejectReason::FormatNotDetected, text.as_bytes());
         };
         let kind = grammar.classify(text);
+        // The first row settles the layout, a header may replace it.
+        self.plain_rows = match grammar {
+            Grammar::Csv(layout) => layout.row_reader(),
+            _ => None,
+        };
         self.apply_kind(number, kind, text, arrival_s);
     }
 

@@ -746,3 +746,69 @@ fn a_header_alone_has_no_time_source() {
     assert_eq!(capture.time_source, TimeSource::None);
     assert_eq!(capture.duration_s, 0.0);
 }
+
+/// Seconds printed with `%.6g` past 1000 s step by 10 ms at 1 kHz, and `millis()` at
+/// 3200 Hz by 1 ms: the parse says the stamps are quantised, and the analyses' plan of
+/// the same times still fits the true rate. A clock finer than the sampling is not.
+#[test]
+fn quantised_timestamps_are_reported_and_the_rate_still_fitted() {
+    let c_g6 = |v: f64| {
+        // C's %.6g for the values used here: six significant digits, no exponent.
+        let digits = 6 - (v.abs().log10().floor() as i32 + 1);
+        format!("{v:.*}", digits.max(0) as usize)
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    };
+    let captures = [
+        (1000.0, 0.01, {
+            let mut csv = String::from("t_s,x_m_s2,y_m_s2,z_m_s2\n");
+            for i in 0..20_000 {
+                let t = 1000.0 + f64::from(i) / 1000.0;
+                csv += &format!("{},0.5,-0.25,9.81\n", c_g6(t));
+            }
+            csv
+        }),
+        (3200.0, 0.001, {
+            let mut csv = String::from("t_ms,x_g,y_g,z_g\n");
+            for i in 0..20_000u64 {
+                csv += &format!("{},0.05,-0.025,1.0\n", 5_000 + i * 1000 / 3200);
+            }
+            csv
+        }),
+    ];
+    for (rate_hz, step_s, csv) in captures {
+        let capture = parse(csv.as_bytes());
+        assert_eq!(capture.accepted, 20_000);
+        let warning = capture
+            .warnings
+            .iter()
+            .find(|w| w.code == WarningCode::TimestampsQuantised)
+            .unwrap_or_else(|| panic!("{rate_hz} Hz: {:?}", capture.warnings));
+        let step = format!("step by {step_s:.6} s");
+        assert!(warning.message.contains(&step), "{}", warning.message);
+        let plan = analysis::timebase::plan_segments(&capture.samples.t_s).unwrap();
+        assert_eq!(plan.segments.len(), 1);
+        let segment = &plan.segments[0];
+        assert_eq!(segment.method, analysis::timebase::GridMethod::Consecutive);
+        assert!(
+            (segment.sample_rate_hz - rate_hz).abs() < 1e-3 * rate_hz,
+            "{} Hz fitted for {rate_hz}",
+            segment.sample_rate_hz
+        );
+    }
+    // millis() at 400 Hz: every step 2 or 3 ms, none zero.
+    let mut csv = String::from("t_ms,x_g,y_g,z_g\n");
+    for i in 0..4_000u64 {
+        csv += &format!("{},0.05,-0.025,1.0\n", i * 1000 / 400);
+    }
+    let capture = parse(csv.as_bytes());
+    assert!(
+        capture
+            .warnings
+            .iter()
+            .all(|w| w.code != WarningCode::TimestampsQuantised),
+        "{:?}",
+        capture.warnings
+    );
+}

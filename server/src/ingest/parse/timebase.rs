@@ -269,6 +269,9 @@ pub(crate) struct Timeline {
     step_mean_s: f64,
     step_m2: f64,
     long_steps: usize,
+    /// Device-clock steps of zero (a stamp printed again), and the smallest positive one.
+    still_steps: usize,
+    finest_step_s: f64,
 }
 
 impl Timeline {
@@ -289,6 +292,8 @@ impl Timeline {
             step_mean_s: 0.0,
             step_m2: 0.0,
             long_steps: 0,
+            still_steps: 0,
+            finest_step_s: f64::INFINITY,
         }
     }
 
@@ -348,6 +353,10 @@ impl Timeline {
                     self.step_mean_s += delta / self.steps as f64;
                     self.step_m2 += delta * (step_s - self.step_mean_s);
                     self.long_steps += usize::from(step_s > GAP_WARNING_S);
+                    match step_s > 0.0 {
+                        true => self.finest_step_s = self.finest_step_s.min(step_s),
+                        false => self.still_steps += 1,
+                    }
                 }
                 self.previous_device_s = Some(device_s);
                 self.segment_start_s + (device_s - self.segment_origin_s)
@@ -380,6 +389,22 @@ impl Timeline {
                     resolved.sample_rate_hz = Some(1.0 / mean_s);
                     resolved.jitter_s = Some((self.step_m2 / self.steps as f64).max(0.0).sqrt());
                     check_nominal(self.nominal, 1.0 / mean_s, self.span_s, resolved);
+                }
+                let still = self.still_steps as f64 / self.steps.max(1) as f64;
+                if let Some(mean_s) = self.mean_step_s()
+                    && still > analysis::timebase::COARSE_ZERO_FRACTION
+                {
+                    resolved.warnings.push(Warning::new(
+                        WarningCode::TimestampsQuantised,
+                        format!(
+                            "{:.0} % of the device clock's steps are zero: the stamps step by {:.6} s, coarser than \
+                             the {:.6} s between samples (too few printed digits, or millis() above 1 kHz); the \
+                             analyses take the samples as consecutive and fit the rate by least squares",
+                            100.0 * still,
+                            self.finest_step_s,
+                            mean_s
+                        ),
+                    ));
                 }
                 if self.long_steps > 0 {
                     resolved.warnings.push(Warning::new(
