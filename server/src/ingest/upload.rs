@@ -21,7 +21,7 @@ use crate::state::AppState;
 use crate::store::SampleBlock;
 
 /// Bytes of the body parsed at a time.
-pub const BATCH_BYTES: usize = 1 << 20;
+pub const BATCH_BYTES: usize = 4 << 20;
 
 /// A capture being uploaded: feed its bytes, then [`CaptureUpload::finish`].
 ///
@@ -122,7 +122,10 @@ impl CaptureUpload {
         self.parse = Stage::Busy(tokio::spawn(async move {
             state
                 .run_cpu(move || {
-                    parser.feed(&batch);
+                    // The rows of a settled CSV on every core (the encoder's task
+                    // interleaves with them).
+                    let threads = std::thread::available_parallelism().map_or(1, usize::from);
+                    parser.feed_in_parallel(&batch, threads);
                     let timed = parser.take_timed(SAMPLES_PER_CHUNK).map(|t| SampleBlockAt {
                         block: SampleBlock::from(t.samples),
                         quantum_m_s2: t.quantum_m_s2,

@@ -711,7 +711,10 @@ impl Parser {
     /// As [`Parser::feed`], reading the rows of a large CSV chunk on `threads` threads
     /// (see [`Parser::read_in_parallel`]); the result is the same.
     pub fn feed_in_parallel(&mut self, bytes: &[u8], threads: usize) {
-        self.read_in_parallel(bytes, Some(bytes.len() as u64), threads)
+        // Blocks small enough that a batch of an upload keeps every thread busy.
+        let block_bytes =
+            (bytes.len() / (4 * threads.max(1))).clamp(64 << 10, PARALLEL_BLOCK_BYTES);
+        self.read_blocks_in_parallel(bytes, Some(bytes.len() as u64), threads, block_bytes)
             .expect("reading a slice cannot fail");
     }
 
@@ -734,15 +737,31 @@ impl Parser {
     /// The reader's I/O error; what was read before it has been fed.
     pub fn read_in_parallel(
         &mut self,
-        mut reader: impl std::io::Read + Send,
+        reader: impl std::io::Read + Send,
         expected_len: Option<u64>,
         threads: usize,
     ) -> std::io::Result<()> {
+        self.read_blocks_in_parallel(reader, expected_len, threads, PARALLEL_BLOCK_BYTES)
+    }
+
+    /// [`Parser::read_in_parallel`] in blocks of about `block_bytes`.
+    fn read_blocks_in_parallel(
+        &mut self,
+        mut reader: impl std::io::Read + Send,
+        expected_len: Option<u64>,
+        threads: usize,
+        block_bytes: usize,
+    ) -> std::io::Result<()> {
         let mut head = vec![0; PARALLEL_HEAD_BYTES];
-        let read = read_up_to(&mut reader, &mut head)?;
-        self.feed(&head[..read]);
-        if read < head.len() {
-            return Ok(());
+        // A parser that has read a CSV's first rows (an upload's earlier batches) goes
+        // straight to the threads.
+        let head_read = self.plain_rows.is_none() || !self.splitter.at_line_start();
+        if head_read {
+            let read = read_up_to(&mut reader, &mut head)?;
+            self.feed(&head[..read]);
+            if read < head.len() {
+                return Ok(());
+            }
         }
         let rows = match &self.grammar {
             Some(Grammar::Csv(layout)) => layout.row_reader().map(|rows| (layout.clone(), rows)),
@@ -758,7 +777,7 @@ impl Parser {
             }
         };
         // As many rows again as the head's lines per byte promise: no regrowth.
-        if let Some(len) = expected_len {
+        if let Some(len) = expected_len.filter(|_| head_read) {
             let body = len.saturating_sub(head.len() as u64) as f64;
             let rows = (body * self.splitter.lines() as f64 / head.len() as f64) as usize;
             self.reserve(rows + rows / 16);
@@ -784,7 +803,7 @@ impl Parser {
                     read
                 })
                 .collect();
-            let cutter = scope.spawn(move || cut_blocks(reader, &to_workers));
+            let cutter = scope.spawn(move || cut_blocks(reader, block_bytes, &to_workers));
             // A header that changes the layout (a reset into another sketch) makes the
             // rows read ahead with the old one stale: they take the general path.
             let mut stale = false;
@@ -1550,31 +1569,56 @@ fn read_ahead(rows: &csv::RowReader, block: &[u8]) -> Vec<ReadAhead> {
 /// workers in turn; returns the reader's error, if any (the blocks before it are sent).
 fn cut_blocks(
     mut reader: impl std::io::Read,
+    block_bytes: usize,
     workers: &[std::sync::mpsc::SyncSender<Block>],
 ) -> std::io::Result<()> {
     use std::io::Read;
+    let mut workers = workers.iter().cycle();
+    let mut send = |block: Block| {
+        let worker = workers.next().expect("a cycle of at least one worker");
+        block.bytes.is_empty() || worker.send(block).is_ok()
+    };
     let mut carried = Vec::new();
-    for worker in workers.iter().cycle() {
-        let mut bytes = Vec::with_capacity(carried.len() + PARALLEL_BLOCK_BYTES);
+    loop {
+        let mut bytes = Vec::with_capacity(carried.len() + block_bytes);
         bytes.append(&mut carried);
-        let block_bytes = PARALLEL_BLOCK_BYTES as u64;
-        let read = (&mut reader).take(block_bytes).read_to_end(&mut bytes)?;
-        let at_end = read < PARALLEL_BLOCK_BYTES;
-        let whole_lines = match memchr::memrchr(b'\n', &bytes) {
-            Some(last) if !at_end => {
-                carried = bytes.split_off(last + 1);
-                true
-            }
-            _ => bytes.last() == Some(&b'\n'),
+        let read = (&mut reader)
+            .take(block_bytes as u64)
+            .read_to_end(&mut bytes)?;
+        let at_end = read < block_bytes;
+        // The lines it ends; the partial line after them opens the next block, or at
+        // the end of the capture is a block of its own.
+        let tail = match memchr::memrchr(b'\n', &bytes) {
+            Some(last) => bytes.split_off(last + 1),
+            None => std::mem::take(&mut bytes),
         };
-        if !bytes.is_empty() && worker.send(Block { bytes, whole_lines }).is_err() {
-            break;
-        }
-        if at_end {
-            break;
+        let sent = match bytes.is_empty() {
+            // A block's length without a line feed: fed as it is.
+            true => send(Block {
+                bytes: tail,
+                whole_lines: false,
+            }),
+            false if at_end => {
+                send(Block {
+                    bytes,
+                    whole_lines: true,
+                }) && send(Block {
+                    bytes: tail,
+                    whole_lines: false,
+                })
+            }
+            false => {
+                carried = tail;
+                send(Block {
+                    bytes,
+                    whole_lines: true,
+                })
+            }
+        };
+        if !sent || at_end {
+            return Ok(());
         }
     }
-    Ok(())
 }
 
 /// Reads until `buffer` is full or the reader ends; the bytes read.

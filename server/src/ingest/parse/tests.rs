@@ -698,7 +698,7 @@ fn parallel_reading_takes_blocks_without_line_feeds() {
     for i in 0..150_000 {
         csv += &format!("{:?},0.01,-0.02,1.0{}\n", f64::from(i) * 1e-3, i % 10);
         if i == 40_000 {
-            csv += &"#".repeat(PARALLEL_BLOCK_BYTES + 12_345);
+            csv += &"#".repeat(2 * PARALLEL_BLOCK_BYTES + 12_345);
             csv += "\n";
         }
     }
@@ -709,18 +709,21 @@ fn parallel_reading_takes_blocks_without_line_feeds() {
     let one = one.finish();
     assert_eq!(one.accepted, 150_000);
     assert_eq!(one.rejected_count, 3, "{:?}", one.rejected);
+    for threads in [2, 3] {
+        let mut parser = Parser::new(ParseOptions::default());
+        let reader = Trickle {
+            bytes,
+            piece: 1 << 20,
+        };
+        parser.read_in_parallel(reader, None, threads).unwrap();
+        assert_eq!(parser.finish(), one, "{threads} threads");
+    }
+    // As an upload feeds it: in batches, each cut anywhere in a line.
     let mut parser = Parser::new(ParseOptions::default());
-    parser
-        .read_in_parallel(
-            Trickle {
-                bytes,
-                piece: 1 << 20,
-            },
-            None,
-            2,
-        )
-        .unwrap();
-    assert_eq!(parser.finish(), one);
+    for batch in bytes.chunks(3_000_001) {
+        parser.feed_in_parallel(batch, 2);
+    }
+    assert_eq!(parser.finish(), one, "in batches");
 }
 
 /// A reader that returns at most `piece` bytes per call.
