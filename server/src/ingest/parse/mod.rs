@@ -48,6 +48,7 @@ mod i2cdevlib;
 mod lines;
 mod number;
 mod plotter;
+mod powers_of_five;
 mod serial_monitor;
 mod sparkfun;
 pub mod timebase;

@@ -24,6 +24,7 @@
 //! `0.30000000000000004`) is stored as its exact f64.
 
 use super::DecimalSeparator;
+use super::powers_of_five::{LARGEST_POWER_OF_FIVE, POWERS_OF_FIVE, SMALLEST_POWER_OF_FIVE};
 
 /// Most decimals of a grid: 1e-12 m/s² keeps ±17 g (167 m/s²) below 2^48 grid steps.
 pub(crate) const MAX_GRID_DECIMALS: u8 = 12;
@@ -229,6 +230,7 @@ pub(crate) fn parse_plain(text: &[u8], decimal: DecimalSeparator) -> Option<(Pla
             }),
         _ => None,
     };
+    let magnitude = magnitude.or_else(|| eisel_lemire(mantissa, -decimals));
     let value = match magnitude {
         Some(magnitude) if text[0] == b'-' => -magnitude,
         Some(magnitude) => magnitude,
@@ -238,6 +240,78 @@ pub(crate) fn parse_plain(text: &[u8], decimal: DecimalSeparator) -> Option<(Pla
         },
     };
     value.is_finite().then_some((Plain { value, grid }, end))
+}
+
+/// `w × 10^q` correctly rounded to the nearest f64 (ties to even), for a non-zero `w`
+/// of at most 19 digits, by the Eisel–Lemire algorithm (Lemire, "Number Parsing at a
+/// Gigabyte per Second", Software: Practice and Experience 51(8), 2021, §5–§9): `w`
+/// normalised times the 128-bit significand of 5^q ([`POWERS_OF_FIVE`]), the exponent
+/// from log2(10). `None` in the rare cases where the truncated product cannot settle
+/// the rounding; the caller then converts the text (fast-float2, which starts the same
+/// way and goes on with big integers). Infinite past the f64 range, 0 below it.
+fn eisel_lemire(w: u64, q: i64) -> Option<f64> {
+    const MANTISSA_BITS: i32 = 52;
+    const MINIMUM_EXPONENT: i32 = -1023;
+    const INFINITE_POWER: i32 = 0x7FF;
+    if w == 0 || q < SMALLEST_POWER_OF_FIVE {
+        return Some(0.0);
+    }
+    if q > LARGEST_POWER_OF_FIVE {
+        return Some(f64::INFINITY);
+    }
+    let leading_zeros = w.leading_zeros();
+    let w = w << leading_zeros;
+    // The product's high 128 bits; the low word only when the high one may carry.
+    let (high5, low5) = POWERS_OF_FIVE[(q - SMALLEST_POWER_OF_FIVE) as usize];
+    let product = u128::from(w) * u128::from(high5);
+    let (mut low, mut high) = (product as u64, (product >> 64) as u64);
+    let precision_mask = u64::MAX >> (MANTISSA_BITS + 3);
+    if high & precision_mask == precision_mask {
+        let second_high = ((u128::from(w) * u128::from(low5)) >> 64) as u64;
+        low = low.wrapping_add(second_high);
+        if second_high > low {
+            high += 1;
+        }
+    }
+    // The truncated product may be one short of a half-way point: only exact (q in
+    // -27..=55, where 5^|q| fits the 128 bits) products can be trusted there.
+    if low == u64::MAX && !(-27..=55).contains(&q) {
+        return None;
+    }
+    let upper_bit = (high >> 63) as i32;
+    let shift = upper_bit + 64 - MANTISSA_BITS - 3;
+    let mut mantissa = high >> shift;
+    // floor(q · log2(10)) + 63, exact for |q| ≤ 1400 (152170 + 65536 = 2^16 · log2 10).
+    let power = (((q as i32).wrapping_mul(152_170 + 65_536)) >> 16) + 63;
+    let mut power2 = power + upper_bit - leading_zeros as i32 - MINIMUM_EXPONENT;
+    if power2 <= 0 {
+        if -power2 + 1 >= 64 {
+            return Some(0.0);
+        }
+        // Subnormal: shift into place and round.
+        mantissa >>= -power2 + 1;
+        mantissa += mantissa & 1;
+        mantissa >>= 1;
+        let biased = u64::from(mantissa >= 1 << MANTISSA_BITS);
+        return Some(f64::from_bits(mantissa | (biased << MANTISSA_BITS)));
+    }
+    // Exactly half-way between two floats (only possible for small |q|): to even.
+    if low <= 1 && (-4..=23).contains(&q) && mantissa & 3 == 1 && mantissa << shift == high {
+        mantissa &= !1;
+    }
+    mantissa += mantissa & 1;
+    mantissa >>= 1;
+    if mantissa >= 2 << MANTISSA_BITS {
+        mantissa = 1 << MANTISSA_BITS;
+        power2 += 1;
+    }
+    mantissa &= !(1 << MANTISSA_BITS);
+    if power2 >= INFINITE_POWER {
+        return Some(f64::INFINITY);
+    }
+    Some(f64::from_bits(
+        mantissa | ((power2 as u64) << MANTISSA_BITS),
+    ))
 }
 
 /// A byte a printed number may hold (digits, sign, marks, exponent).
@@ -517,6 +591,44 @@ mod tests {
         }
         assert_eq!(value("  \"1.5\"  "), 1.5);
         assert_eq!(value("\" -2.25 \""), -2.25);
+    }
+
+    /// The Eisel–Lemire conversion against `str::parse` for every power of ten of the
+    /// table and mantissas of every length, half-way cases and the ends of u64
+    /// included: where it answers, the same f64.
+    #[test]
+    fn eisel_lemire_agrees_with_std_at_every_power() {
+        let mut mantissas = vec![1, 2, 3, 5, 7, 9, 10, 99, 12345, 9_007_199_254_740_993];
+        mantissas.extend([(1u64 << 53) - 1, 1 << 53, (1 << 53) + 1, (1 << 54) + 2]);
+        mantissas.extend([
+            u64::MAX,
+            10_000_000_000_000_000_000,
+            18_446_744_073_709_551_000,
+        ]);
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        for digits in 1..=19u32 {
+            for _ in 0..4 {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                mantissas.push(x % 10u64.pow(digits).max(1) + u64::from(digits == 1));
+            }
+        }
+        let mut answered = 0;
+        for q in -360i64..=330 {
+            for &w in &mantissas {
+                let expected: f64 = format!("{w}e{q}").parse().unwrap();
+                if let Some(got) = eisel_lemire(w, q) {
+                    assert_eq!(got.to_bits(), expected.to_bits(), "{w}e{q}");
+                    answered += 1;
+                }
+            }
+        }
+        let total = 691 * mantissas.len();
+        assert!(
+            answered * 100 > total * 99,
+            "{answered} of {total} answered"
+        );
     }
 
     #[test]
