@@ -208,7 +208,7 @@ pub(crate) fn parse_plain(text: &[u8], decimal: DecimalSeparator) -> Option<(Pla
     let mut trailing_zeros = 0;
     if mantissa != 0 {
         let mut m = mantissa;
-        while m % 10 == 0 {
+        while m.is_multiple_of(10) {
             m /= 10;
             trailing_zeros += 1;
         }
