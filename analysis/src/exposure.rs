@@ -23,9 +23,9 @@ pub use assessment::{
     assess, assess_replay, assess_segments, count_clipping, running_rms_history,
 };
 pub use daily::{
-    ExposureKind, ExposureStatus, PartialExposure, Task, WorkdayExposure, daily_exposure,
-    daily_exposure_a8, exposure_points, scaled_vdv, time_to_reach_h, time_to_reach_vdv_h,
-    vibration_total_value,
+    Axes, ExposureKind, ExposureStatus, MeasuredVdv, PartialExposure, Task, WholeBodyDay,
+    WholeBodyTask, WorkdayExposure, daily_exposure, daily_exposure_a8, exposure_points, scaled_vdv,
+    time_to_reach_h, time_to_reach_vdv_h, vibration_total_value, whole_body_day,
 };
 pub use metrics::{
     DEFAULT_INTEGRATION_TIME_S, RunningRms, crest_factor, mtvv, peak, rms, running_rms, vdv,

@@ -365,3 +365,282 @@ pub fn daily_exposure(kind: ExposureKind, tasks: &[Task]) -> Result<WorkdayExpos
         partials,
     })
 }
+
+/// One value per axis, named on the wire (`{"x": …, "y": …, "z": …}`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Axes<T> {
+    /// x (fore-and-aft on the body).
+    pub x: T,
+    /// y (lateral).
+    pub y: T,
+    /// z (vertical).
+    pub z: T,
+}
+
+impl<T: Copy> Axes<T> {
+    /// From `[x, y, z]`.
+    pub fn from_array([x, y, z]: [T; 3]) -> Self {
+        Self { x, y, z }
+    }
+
+    /// As `[x, y, z]`.
+    pub fn to_array(self) -> [T; 3] {
+        [self.x, self.y, self.z]
+    }
+}
+
+/// The axis names, in array order.
+pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
+
+/// A VDV measured on a task, per axis, before the k factors, with the duration it
+/// was measured over.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MeasuredVdv {
+    /// VDV of each axis, m/s^1.75 (frequency-weighted, before k).
+    pub vdv_m_s1_75: [f64; 3],
+    /// Duration of the measurement, s.
+    pub measured_s: f64,
+}
+
+/// One whole-body task: each axis's frequency-weighted r.m.s. before the k factors,
+/// held for a duration, with its VDV when measured.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WholeBodyTask {
+    /// What the task is (vehicle, route).
+    pub name: String,
+    /// a_w of x, y, z (Wd, Wd, Wk), m/s², before the k factors.
+    pub a_w_m_s2: [f64; 3],
+    /// Exposure duration of the task, hours.
+    pub duration_h: f64,
+    /// The task's VDV, if measured.
+    pub vdv: Option<MeasuredVdv>,
+}
+
+/// One axis of a whole-body day.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WholeBodyAxisDay {
+    /// A_j(8) = k_j · sqrt(Σ a_wj,i² T_i / 8 h), m/s².
+    pub a8_m_s2: f64,
+    /// HSE points of this axis, 100 · (A_j(8) / 0.5)².
+    pub points: f64,
+    /// VDV_j = (Σ (k_j VDV_j,i (T_i / t_m,i)^¼)⁴)^¼, m/s^1.75, when every task has one.
+    pub vdv_m_s1_75: Option<f64>,
+}
+
+/// A whole-body task's contribution to the day.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WholeBodyPartial {
+    /// The task's name.
+    pub name: String,
+    /// The task's highest partial A_j,i(8) over the axes, m/s².
+    pub a8_m_s2: f64,
+    /// HSE points of that axis for this task.
+    pub points: f64,
+    /// The partial A_j,i(8) = k_j a_wj,i sqrt(T_i / 8 h) of each axis, m/s².
+    pub axes: Axes<f64>,
+    /// The task's VDV scaled to its duration, k_j VDV_j,i (T_i / t_m,i)^¼, per axis.
+    pub vdv_m_s1_75: Option<Axes<f64>>,
+}
+
+/// A whole-body working day (Directive 2002/44/EC Annex B.1), combined axis by axis.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WholeBodyDay {
+    /// Always whole-body.
+    pub kind: ExposureKind,
+    /// Sum of the task durations, hours.
+    pub exposure_h: f64,
+    /// The daily exposure: the highest A_j(8), m/s².
+    pub a8_m_s2: f64,
+    /// The axis it is on (`x`, `y`, `z`).
+    pub dominant_axis: String,
+    /// HSE points of the dominant axis.
+    pub points: f64,
+    /// A(8) against the action (0.5 m/s²) and limit (1.15 m/s²) values.
+    pub status: ExposureStatus,
+    /// With the same mix of tasks, the day length at which A(8) reaches the action
+    /// and the limit value: T · (L / A(8))², hours (`None` for A(8) = 0).
+    pub time_to_action_value_h: Option<f64>,
+    /// See `time_to_action_value_h`.
+    pub time_to_limit_value_h: Option<f64>,
+    /// The daily VDV: the highest axis's, m/s^1.75, when every task has a VDV.
+    pub vdv_m_s1_75: Option<f64>,
+    /// The daily VDV against 9.1 and 21 m/s^1.75.
+    pub vdv_status: Option<ExposureStatus>,
+    /// With the same mix, the day length at which the VDV reaches the action and the
+    /// limit value: T · (L / VDV)⁴, hours.
+    pub vdv_time_to_action_value_h: Option<f64>,
+    /// See `vdv_time_to_action_value_h`.
+    pub vdv_time_to_limit_value_h: Option<f64>,
+    /// The k factors applied to x, y, z.
+    pub k: Axes<f64>,
+    /// Each axis over the day.
+    pub axes: Axes<WholeBodyAxisDay>,
+    /// One entry per task, in input order.
+    pub partials: Vec<WholeBodyPartial>,
+}
+
+impl WholeBodyDay {
+    /// The day as the one-value-per-task summary reports show: A(8), points and status
+    /// of the dominant axis, each task's highest partial.
+    pub fn summary(&self) -> WorkdayExposure {
+        WorkdayExposure {
+            kind: self.kind,
+            exposure_h: self.exposure_h,
+            a8_m_s2: self.a8_m_s2,
+            points: self.points,
+            status: self.status,
+            partials: self
+                .partials
+                .iter()
+                .map(|p| PartialExposure {
+                    name: p.name.clone(),
+                    a8_m_s2: p.a8_m_s2,
+                    points: p.points,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The whole-body daily exposure of several tasks, each axis combined over the tasks
+/// first, then the highest axis taken:
+///
+/// ```text
+/// A_j(8) = k_j · sqrt( Σ_i a_wj,i² · T_i / 8 h )        j = x, y, z
+/// A(8)   = max_j A_j(8)                                 (Directive 2002/44/EC Annex B.1;
+///                                                        EU non-binding guide to good practice,
+///                                                        whole-body vibration, 2008, §3.3; HSE L141)
+/// VDV_j  = ( Σ_i (k_j · VDV_j,i · (T_i / t_m,i)^¼)⁴ )^¼  (ISO 2631-1:1997 6.3.2 and Annex B)
+/// VDV    = max_j VDV_j
+/// ```
+///
+/// Taking each task's highest k·a_w first and combining those overstates a day whose
+/// tasks shake different axes: two 4-h tasks with a_w = (0.5, 0.2, 0.3) and
+/// (0.2, 0.2, 0.7) m/s² give A(8) = 0.54 m/s² (z) here, 0.70 that way.
+///
+/// # Errors
+/// [`Error::InsufficientData`] (`tasks`) for no task; [`Error::InvalidParameter`]
+/// naming `tasks[i].a_w_m_s2.x`, `tasks[i].duration_h`, `tasks[i].vdv_m_s1_75.z`,
+/// `tasks[i].vdv_measured_s`, `k` or `tasks` (total over 24 h).
+pub fn whole_body_day(tasks: &[WholeBodyTask], k: [f64; 3]) -> Result<WholeBodyDay> {
+    if tasks.is_empty() {
+        return Err(Error::InsufficientData {
+            parameter: "tasks".into(),
+            needed: 1,
+            got: 0,
+        });
+    }
+    if !k.iter().all(|k| k.is_finite() && *k > 0.0) {
+        return Err(Error::invalid("k", format!("must be positive, got {k:?}")));
+    }
+    let mut exposure_h = 0.0;
+    let mut sum_a8_sq = [0.0; 3];
+    let mut sum_vdv4 = Some([0.0; 3]);
+    let mut partials = Vec::with_capacity(tasks.len());
+    for (i, task) in tasks.iter().enumerate() {
+        check_exposure_hours(&format!("tasks[{i}].duration_h"), task.duration_h)?;
+        let mut a8 = [0.0; 3];
+        for axis in 0..3 {
+            check_magnitude(
+                &format!("tasks[{i}].a_w_m_s2.{}", AXIS_NAMES[axis]),
+                task.a_w_m_s2[axis],
+            )?;
+            a8[axis] =
+                k[axis] * task.a_w_m_s2[axis] * (task.duration_h / REFERENCE_DURATION_H).sqrt();
+            sum_a8_sq[axis] += a8[axis] * a8[axis];
+        }
+        let vdv = match &task.vdv {
+            Some(measured) => {
+                let mut scaled = [0.0; 3];
+                for axis in 0..3 {
+                    let field = format!("tasks[{i}].vdv_m_s1_75.{}", AXIS_NAMES[axis]);
+                    let v = measured.vdv_m_s1_75[axis];
+                    if !(v.is_finite() && v >= 0.0) {
+                        return Err(Error::invalid(
+                            field,
+                            format!("must be finite and non-negative, got {v}"),
+                        ));
+                    }
+                    if !(measured.measured_s.is_finite() && measured.measured_s > 0.0) {
+                        return Err(Error::invalid(
+                            format!("tasks[{i}].vdv_measured_s"),
+                            format!(
+                                "must be a finite positive duration, got {}",
+                                measured.measured_s
+                            ),
+                        ));
+                    }
+                    scaled[axis] = k[axis] * scaled_vdv(v, measured.measured_s, task.duration_h)?;
+                }
+                if let Some(sums) = &mut sum_vdv4 {
+                    for axis in 0..3 {
+                        sums[axis] += scaled[axis].powi(4);
+                    }
+                }
+                Some(Axes::from_array(scaled))
+            }
+            None => {
+                sum_vdv4 = None;
+                None
+            }
+        };
+        exposure_h += task.duration_h;
+        let top = highest(a8);
+        partials.push(WholeBodyPartial {
+            name: task.name.clone(),
+            a8_m_s2: a8[top],
+            points: points_of_a8(ExposureKind::WholeBody, a8[top]),
+            axes: Axes::from_array(a8),
+            vdv_m_s1_75: vdv,
+        });
+    }
+    if exposure_h > MAX_EXPOSURE_H {
+        return Err(Error::invalid(
+            "tasks",
+            format!("task durations add up to {exposure_h} h, more than one day"),
+        ));
+    }
+    let a8 = sum_a8_sq.map(f64::sqrt);
+    let vdv = sum_vdv4.map(|sums| sums.map(|s| s.powf(0.25)));
+    let days: [WholeBodyAxisDay; 3] = std::array::from_fn(|axis| WholeBodyAxisDay {
+        a8_m_s2: a8[axis],
+        points: points_of_a8(ExposureKind::WholeBody, a8[axis]),
+        vdv_m_s1_75: vdv.map(|v| v[axis]),
+    });
+    let top = highest(a8);
+    let a8_m_s2 = a8[top];
+    let reach = |level: f64, value: f64, power: i32| {
+        (value > 0.0).then(|| exposure_h * (level / value).powi(power))
+    };
+    let vdv_m_s1_75 = vdv.map(|v| v[highest(v)]);
+    Ok(WholeBodyDay {
+        kind: ExposureKind::WholeBody,
+        exposure_h,
+        a8_m_s2,
+        dominant_axis: AXIS_NAMES[top].to_string(),
+        points: points_of_a8(ExposureKind::WholeBody, a8_m_s2),
+        status: ExposureStatus::of_a8(ExposureKind::WholeBody, a8_m_s2),
+        time_to_action_value_h: reach(WHOLE_BODY_ACTION_VALUE_M_S2, a8_m_s2, 2),
+        time_to_limit_value_h: reach(WHOLE_BODY_LIMIT_VALUE_M_S2, a8_m_s2, 2),
+        vdv_m_s1_75,
+        vdv_status: vdv_m_s1_75.map(|v| {
+            ExposureStatus::classify(v, VDV_ACTION_VALUE_M_S1_75, VDV_LIMIT_VALUE_M_S1_75)
+        }),
+        vdv_time_to_action_value_h: vdv_m_s1_75.and_then(|v| reach(VDV_ACTION_VALUE_M_S1_75, v, 4)),
+        vdv_time_to_limit_value_h: vdv_m_s1_75.and_then(|v| reach(VDV_LIMIT_VALUE_M_S1_75, v, 4)),
+        k: Axes::from_array(k),
+        axes: Axes::from_array(days),
+        partials,
+    })
+}
+
+/// The index of the largest of three values (the first of equals).
+fn highest(values: [f64; 3]) -> usize {
+    let mut top = 0;
+    for axis in 1..3 {
+        if values[axis] > values[top] {
+            top = axis;
+        }
+    }
+    top
+}
