@@ -502,12 +502,35 @@ async fn session_transmissibility(
 pub struct DailyTask {
     /// What the task is.
     pub name: String,
-    /// Declared a_hv (hand-arm) or k-weighted a_w of the highest axis (whole-body), m/s².
+    /// Declared a_hv (hand-arm), or for whole-body the task's highest k-weighted a_w
+    /// (every task of the day then gives this form: the tasks are combined one value
+    /// each, as before axis-by-axis combination), m/s².
     pub a_hv_m_s2: Option<f64>,
-    /// A measured stream whose exposure gives the value.
+    /// Whole-body: the task's frequency-weighted r.m.s. of each axis before the k
+    /// factors, m/s² (`{"x", "y", "z"}`); the day combines each axis over the tasks.
+    pub a_w_m_s2: Option<AxisValues>,
+    /// Whole-body: the task's VDV of each axis before the k factors, m/s^1.75, measured
+    /// over `vdv_measured_s`.
+    pub vdv_m_s1_75: Option<AxisValues>,
+    /// The duration the VDV was measured over, s.
+    pub vdv_measured_s: Option<f64>,
+    /// A measured stream whose exposure gives the value (whole-body: each axis's a_w
+    /// and VDV, measured over the stream's duration).
     pub stream_id: Option<i64>,
     /// Duration of the task (h).
     pub duration_h: f64,
+}
+
+/// A value on each of the three axes.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct AxisValues {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
 }
 
 /// A working day of tasks.
@@ -521,34 +544,126 @@ pub struct DailyRequest {
     pub tasks: Vec<DailyTask>,
 }
 
-/// Daily exposure of several tasks (ISO 5349-1 Annex A, HSE points): A(8), points,
-/// status, and each task's partial A_i(8) and points.
+/// Daily exposure of several tasks: A(8), points, status, and each task's partial
+/// A_i(8) and points. Hand-arm: A(8) = √Σ A_i(8)² (ISO 5349-1 Annex A). Whole-body
+/// with `a_w_m_s2` per axis or streams: each axis over the tasks first,
+/// A_j(8) = k_j √(Σ a_wj,i² T_i / 8 h), then the highest (Directive 2002/44/EC
+/// Annex B.1), with `axes.{x,y,z}`, the daily VDV and the time to reach each value.
 #[utoipa::path(post, path = "/api/v1/exposure/daily", tag = "analyses", request_body = DailyRequest,
-    responses((status = 200, description = "{kind, exposure_h, a8_m_s2, points, status, partials}", body = Object), (status = 404, body = Problem), (status = 422, body = Problem)))]
+    responses((status = 200, description = "{kind, exposure_h, a8_m_s2, points, status, partials}; whole-body per axis adds dominant_axis, axes, vdv_m_s1_75, vdv_status and the times to reach the action and limit values", body = Object), (status = 404, body = Problem), (status = 422, body = Problem)))]
 async fn daily_exposure(
     State(state): State<AppState>,
     principal: Principal,
     AppJson(req): AppJson<DailyRequest>,
 ) -> ApiResult<Json<Value>> {
-    let tasks: Vec<Task> = resolve_tasks(&state, &principal, req.kind, req.tasks)
-        .await?
-        .into_iter()
-        .map(|(task, _)| task)
-        .collect();
+    let tasks = resolve_tasks(&state, &principal, req.kind, req.tasks).await?;
+    let tasks: Vec<ResolvedTask> = tasks.into_iter().map(|(task, _)| task).collect();
     let day = day_of(req.kind, &tasks)?;
-    Ok(Json(to_value(day)?))
+    Ok(Json(match day {
+        Day::Tasks(day) => to_value(day)?,
+        Day::WholeBody(day) => to_value(day)?,
+    }))
 }
 
-/// The day of `tasks`, errors naming the API's fields.
-pub(crate) fn day_of(
-    kind: ExposureKind,
-    tasks: &[Task],
-) -> ApiResult<analysis::exposure::WorkdayExposure> {
-    analysis::exposure::daily_exposure(kind, tasks).map_err(|e| {
-        // The core names `tasks[i].a_m_s2`; the API field is `a_hv_m_s2`.
-        let field = e.field().replace(".a_m_s2", ".a_hv_m_s2");
-        ApiError::from(e).with_field(field)
-    })
+/// A task with its magnitude: one value, or (whole-body) one per axis.
+#[derive(Debug, Clone)]
+pub(crate) struct ResolvedTask {
+    pub name: String,
+    pub duration_h: f64,
+    pub magnitude: Magnitude,
+}
+
+/// How a task's vibration is given.
+#[derive(Debug, Clone)]
+pub(crate) enum Magnitude {
+    /// a_hv, or a whole-body task's highest k·a_w.
+    One(f64),
+    /// Whole-body: a_w of x, y, z before k, with the VDV when measured.
+    PerAxis {
+        a_w_m_s2: [f64; 3],
+        vdv: Option<analysis::exposure::MeasuredVdv>,
+    },
+}
+
+impl ResolvedTask {
+    /// The one value a summary shows: a_hv, or the highest k·a_w.
+    pub fn value_m_s2(&self) -> f64 {
+        match &self.magnitude {
+            Magnitude::One(a) => *a,
+            Magnitude::PerAxis { a_w_m_s2, .. } => a_w_m_s2
+                .iter()
+                .zip(WHOLE_BODY_K)
+                .map(|(a, k)| a * k)
+                .fold(0.0, f64::max),
+        }
+    }
+}
+
+/// The whole-body k factors of the day (ISO 2631-1 health, seated; the Directive
+/// applies them to standing workers too).
+const WHOLE_BODY_K: [f64; 3] = analysis::exposure::assessment::WHOLE_BODY_SEATED_HEALTH_K;
+
+/// A day: one value per task, or whole-body axis by axis.
+pub(crate) enum Day {
+    Tasks(analysis::exposure::WorkdayExposure),
+    WholeBody(Box<analysis::exposure::WholeBodyDay>),
+}
+
+impl Day {
+    /// The day as one value per task (the report's table).
+    pub fn summary(&self) -> analysis::exposure::WorkdayExposure {
+        match self {
+            Self::Tasks(day) => day.clone(),
+            Self::WholeBody(day) => day.summary(),
+        }
+    }
+}
+
+/// The day of `tasks`, errors naming the API's fields. Whole-body tasks given per
+/// axis (or by stream) are combined axis by axis; a day mixing them with tasks of one
+/// value is refused, since a value on no axis cannot join an axis's sum.
+pub(crate) fn day_of(kind: ExposureKind, tasks: &[ResolvedTask]) -> ApiResult<Day> {
+    let per_axis = tasks
+        .iter()
+        .position(|t| matches!(t.magnitude, Magnitude::PerAxis { .. }));
+    if let (ExposureKind::WholeBody, Some(first)) = (kind, per_axis) {
+        let mut axis_tasks = Vec::with_capacity(tasks.len());
+        for (i, task) in tasks.iter().enumerate() {
+            let Magnitude::PerAxis { a_w_m_s2, vdv } = &task.magnitude else {
+                return Err(ApiError::validation(
+                    format!("tasks[{i}].a_hv_m_s2"),
+                    format!(
+                        "tasks[{first}] gives each axis, so every task of a whole-body day must: give \
+                         a_w_m_s2 {{x, y, z}} (before the k factors) or a stream_id"
+                    ),
+                ));
+            };
+            axis_tasks.push(analysis::exposure::WholeBodyTask {
+                name: task.name.clone(),
+                a_w_m_s2: *a_w_m_s2,
+                duration_h: task.duration_h,
+                vdv: *vdv,
+            });
+        }
+        return analysis::exposure::whole_body_day(&axis_tasks, WHOLE_BODY_K)
+            .map(|day| Day::WholeBody(Box::new(day)))
+            .map_err(ApiError::from);
+    }
+    let tasks: Vec<Task> = tasks
+        .iter()
+        .map(|t| Task {
+            name: t.name.clone(),
+            a_m_s2: t.value_m_s2(),
+            duration_h: t.duration_h,
+        })
+        .collect();
+    analysis::exposure::daily_exposure(kind, &tasks)
+        .map(Day::Tasks)
+        .map_err(|e| {
+            // The core names `tasks[i].a_m_s2`; the API field is `a_hv_m_s2`.
+            let field = e.field().replace(".a_m_s2", ".a_hv_m_s2");
+            ApiError::from(e).with_field(field)
+        })
 }
 
 /// The stream a task's magnitude was measured on, and the hash of its samples.
@@ -564,16 +679,56 @@ pub(crate) async fn resolve_tasks(
     principal: &Principal,
     kind: ExposureKind,
     input: Vec<DailyTask>,
-) -> ApiResult<Vec<(Task, Option<MeasuredOn>)>> {
+) -> ApiResult<Vec<(ResolvedTask, Option<MeasuredOn>)>> {
     if input.len() > 100 {
         return Err(ApiError::validation("tasks", "at most 100 tasks"));
     }
     let mut tasks = Vec::with_capacity(input.len());
     for (i, t) in input.into_iter().enumerate() {
+        let field = |name: &str| format!("tasks[{i}].{name}");
+        if kind == ExposureKind::HandArm
+            && let Some(name) = [
+                (t.a_w_m_s2.is_some(), "a_w_m_s2"),
+                (t.vdv_m_s1_75.is_some(), "vdv_m_s1_75"),
+                (t.vdv_measured_s.is_some(), "vdv_measured_s"),
+            ]
+            .into_iter()
+            .find_map(|(given, name)| given.then_some(name))
+        {
+            return Err(ApiError::validation(
+                field(name),
+                "is for whole-body tasks; a hand-arm task gives a_hv_m_s2 or a stream_id",
+            ));
+        }
+        if t.vdv_m_s1_75.is_some() != t.vdv_measured_s.is_some() {
+            return Err(ApiError::validation(
+                field(if t.vdv_m_s1_75.is_some() {
+                    "vdv_measured_s"
+                } else {
+                    "vdv_m_s1_75"
+                }),
+                "vdv_m_s1_75 and vdv_measured_s go together",
+            ));
+        }
+        if t.vdv_m_s1_75.is_some() && t.a_w_m_s2.is_none() {
+            return Err(ApiError::validation(
+                field("vdv_m_s1_75"),
+                "goes with a_w_m_s2 (each axis's r.m.s.)",
+            ));
+        }
         let mut measured = None;
-        let a = match (t.a_hv_m_s2, t.stream_id) {
-            (Some(a), None) => a,
-            (None, Some(stream_id)) => {
+        let magnitude = match (t.a_hv_m_s2, t.a_w_m_s2, t.stream_id) {
+            (Some(a), None, None) => Magnitude::One(a),
+            (None, Some(a_w), None) => Magnitude::PerAxis {
+                a_w_m_s2: [a_w.x, a_w.y, a_w.z],
+                vdv: t.vdv_m_s1_75.zip(t.vdv_measured_s).map(|(v, measured_s)| {
+                    analysis::exposure::MeasuredVdv {
+                        vdv_m_s1_75: [v.x, v.y, v.z],
+                        measured_s,
+                    }
+                }),
+            },
+            (None, None, Some(stream_id)) => {
                 let stream = authorized_stream(state, principal, stream_id, Need::Read).await?;
                 let hours = t
                     .duration_h
@@ -588,40 +743,52 @@ pub(crate) async fn resolve_tasks(
                     ExposureChoices::default(),
                 )
                 .await?;
-                let value = match kind {
-                    ExposureKind::HandArm => doc["a_hv_m_s2"].as_f64(),
-                    ExposureKind::WholeBody => {
-                        let axes = &doc["axes"];
-                        ["x", "y", "z"]
-                            .iter()
-                            .filter_map(|a| {
-                                Some(
-                                    axes[a]["weighted_rms_m_s2"].as_f64()?
-                                        * axes[a]["k"].as_f64()?,
-                                )
-                            })
-                            .reduce(f64::max)
+                let missing = || ApiError::internal("exposure document without a value");
+                let magnitude = match kind {
+                    ExposureKind::HandArm => {
+                        Magnitude::One(doc["a_hv_m_s2"].as_f64().ok_or_else(missing)?)
                     }
-                }
-                .ok_or_else(|| ApiError::internal("exposure document without a value"))?;
+                    ExposureKind::WholeBody => {
+                        let axis = |name: &str| -> ApiResult<[f64; 3]> {
+                            let value =
+                                |axis: &str| doc["axes"][axis][name].as_f64().ok_or_else(missing);
+                            Ok([value("x")?, value("y")?, value("z")?])
+                        };
+                        let a_w = axis("weighted_rms_m_s2")?;
+                        let vdv = axis("vdv_m_s1_75")?;
+                        let measured_s = doc["duration_s"].as_f64().ok_or_else(missing)?;
+                        Magnitude::PerAxis {
+                            a_w_m_s2: a_w,
+                            vdv: (measured_s > 0.0).then_some(analysis::exposure::MeasuredVdv {
+                                vdv_m_s1_75: vdv,
+                                measured_s,
+                            }),
+                        }
+                    }
+                };
                 measured = Some(MeasuredOn {
                     stream,
                     input_hash: samples.input_hash,
                 });
-                value
+                magnitude
             }
             _ => {
                 return Err(ApiError::validation(
                     format!("tasks[{i}]"),
-                    "give exactly one of a_hv_m_s2 and stream_id",
+                    match kind {
+                        ExposureKind::HandArm => "give exactly one of a_hv_m_s2 and stream_id",
+                        ExposureKind::WholeBody => {
+                            "give exactly one of a_w_m_s2, a_hv_m_s2 and stream_id"
+                        }
+                    },
                 ));
             }
         };
         tasks.push((
-            Task {
+            ResolvedTask {
                 name: t.name,
-                a_m_s2: a,
                 duration_h: t.duration_h,
+                magnitude,
             },
             measured,
         ));

@@ -357,7 +357,7 @@ async fn daily_report(
     let request_json = serde_json::to_string(&json!({
         "subject_id": req.subject_id,
         "kind": req.kind,
-        "tasks": req.tasks.iter().map(|t| json!({"name": t.name, "a_hv_m_s2": t.a_hv_m_s2, "stream_id": t.stream_id, "duration_h": t.duration_h})).collect::<Vec<_>>(),
+        "tasks": req.tasks.iter().map(|t| json!({"name": t.name, "a_hv_m_s2": t.a_hv_m_s2, "a_w_m_s2": t.a_w_m_s2, "vdv_m_s1_75": t.vdv_m_s1_75, "vdv_measured_s": t.vdv_measured_s, "stream_id": t.stream_id, "duration_h": t.duration_h})).collect::<Vec<_>>(),
     }))
     .map_err(ApiError::internal)?;
     let resolved = stored::resolve_tasks(&state, &principal, req.kind, req.tasks).await?;
@@ -373,13 +373,15 @@ async fn daily_report(
         };
         inputs.push(TaskInput {
             source,
-            a_m_s2: task.a_m_s2,
+            a_m_s2: task.value_m_s2(),
             duration_h: task.duration_h,
             input_hash: measured.map(|m| m.input_hash),
         });
         tasks.push(task);
     }
-    let day = stored::day_of(req.kind, &tasks)?;
+    // The report's headline is the day `POST /exposure/daily` computes (whole-body
+    // axis by axis), shown as one value per task.
+    let day = stored::day_of(req.kind, &tasks)?.summary();
     let doc = report::daily_document(&subject, &study, &day, &inputs, &request_json);
     let stem = format!("vibrolab-daily-{}-report", file_stem(&subject.code));
     let format = q.format.unwrap_or_default();

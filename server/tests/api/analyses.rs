@@ -292,6 +292,101 @@ async fn analyses_of_a_drill_session(app: TestApp) {
         .await;
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
     assert_eq!(problem["field"], "tasks[0].a_hv_m_s2");
+
+    // Whole-body: each axis over the tasks, then the highest (Directive Annex B.1).
+    // Two 4-h tasks: z = √((0.3²·4 + 0.7²·4)/8) = 0.538516 m/s²; each task's highest
+    // k·a_w first (the older one-value form) gives 0.70.
+    let daily = |body: serde_json::Value| {
+        app.call(
+            Some(&admin),
+            Method::POST,
+            "/api/v1/exposure/daily",
+            Some(body),
+        )
+    };
+    let (s, day) = daily(json!({"kind": "whole-body", "tasks": [
+        {"name": "road", "a_w_m_s2": {"x": 0.5, "y": 0.2, "z": 0.3}, "duration_h": 4},
+        {"name": "track", "a_w_m_s2": {"x": 0.2, "y": 0.2, "z": 0.7}, "duration_h": 4,
+         "vdv_m_s1_75": {"x": 1.0, "y": 1.0, "z": 8.0}, "vdv_measured_s": 3600}]}))
+    .await;
+    assert_eq!(s, StatusCode::OK, "{day}");
+    assert!(
+        (day["a8_m_s2"].as_f64().unwrap() - 0.29f64.sqrt()).abs() < 1e-12,
+        "{day}"
+    );
+    assert_eq!(day["dominant_axis"], "z");
+    assert_eq!(day["status"], "above_action_value");
+    assert!((day["axes"]["x"]["a8_m_s2"].as_f64().unwrap() - 1.4 * 0.145f64.sqrt()).abs() < 1e-12);
+    assert!(day["vdv_m_s1_75"].is_null(), "one task has no VDV: {day}");
+    assert!(
+        (day["partials"][1]["vdv_m_s1_75"]["z"].as_f64().unwrap() - 8.0 * 4f64.powf(0.25)).abs()
+            < 1e-12
+    );
+    let (s, legacy) = daily(json!({"kind": "whole-body", "tasks": [
+        {"name": "road", "a_hv_m_s2": 0.7, "duration_h": 4},
+        {"name": "track", "a_hv_m_s2": 0.7, "duration_h": 4}]}))
+    .await;
+    assert_eq!(s, StatusCode::OK, "{legacy}");
+    assert!((legacy["a8_m_s2"].as_f64().unwrap() - 0.7).abs() < 1e-12);
+    // A value on no axis cannot join an axis's sum; hand-arm tasks have no axes.
+    for (body, field) in [
+        (
+            json!({"kind": "whole-body", "tasks": [
+            {"name": "road", "a_w_m_s2": {"x": 0.5, "y": 0.2, "z": 0.3}, "duration_h": 4},
+            {"name": "track", "a_hv_m_s2": 0.7, "duration_h": 4}]}),
+            "tasks[1].a_hv_m_s2",
+        ),
+        (
+            json!({"kind": "hand-arm", "tasks": [
+            {"name": "drill", "a_w_m_s2": {"x": 0.5, "y": 0.2, "z": 0.3}, "duration_h": 4}]}),
+            "tasks[0].a_w_m_s2",
+        ),
+        (
+            json!({"kind": "whole-body", "tasks": [
+            {"name": "road", "a_w_m_s2": {"x": 0.5, "y": -0.2, "z": 0.3}, "duration_h": 4}]}),
+            "tasks[0].a_w_m_s2.y",
+        ),
+        (
+            json!({"kind": "whole-body", "tasks": [
+            {"name": "road", "a_w_m_s2": {"x": 0.5, "y": 0.2, "z": 0.3}, "duration_h": 4,
+             "vdv_m_s1_75": {"x": 1, "y": 1, "z": 1}}]}),
+            "tasks[0].vdv_measured_s",
+        ),
+    ] {
+        let (s, problem) = daily(body).await;
+        assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{problem}");
+        assert_eq!(problem["field"], field, "{problem}");
+    }
+    // A measured stream gives each axis's a_w and its VDV over the stream's duration,
+    // as its own whole-body exposure document states them.
+    let (s, doc) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/streams/{elbow}/exposure?kind=whole-body&exposure_hours=2"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{doc}");
+    let (s, day) = daily(json!({"kind": "whole-body", "tasks": [{"name": "ride", "stream_id": elbow, "duration_h": 2}]})).await;
+    assert_eq!(s, StatusCode::OK, "{day}");
+    for axis in ["x", "y", "z"] {
+        let a_w = doc["axes"][axis]["weighted_rms_m_s2"].as_f64().unwrap();
+        let k = doc["axes"][axis]["k"].as_f64().unwrap();
+        let expected = k * a_w * (2.0f64 / 8.0).sqrt();
+        let got = day["axes"][axis]["a8_m_s2"].as_f64().unwrap();
+        assert!(
+            (got - expected).abs() <= 1e-12 * expected.max(1e-12),
+            "{axis}: {got} vs {expected}"
+        );
+    }
+    assert!(
+        (day["a8_m_s2"].as_f64().unwrap() - doc["daily"]["a8_m_s2"].as_f64().unwrap()).abs()
+            < 1e-12,
+        "one task's day is the stream's own A(8): {day} vs {}",
+        doc["daily"]
+    );
+    assert!(day["vdv_m_s1_75"].as_f64().is_some(), "{day}");
 }
 on_both_backends!(analyses_of_a_drill_session);
 
