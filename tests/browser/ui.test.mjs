@@ -382,6 +382,22 @@ await step('daily exposure: declared task plus a measured one', async () => {
   await page.locator('#daily-error').waitFor({ state: 'hidden' });
   await res.locator('.light').waitFor();
   await screenshot('daily');
+  // A whole-body day: declared tasks give each axis; the day combines each axis over
+  // the tasks, then the highest: z = √((0.3²·4 + 0.7²·4)/8) = 0.54 m/s², not 0.70.
+  await page.getByLabel('Kind').selectOption('whole-body');
+  await page.getByRole('button', { name: 'Remove task 2' }).click();
+  await page.getByRole('button', { name: 'Add declared task' }).click();
+  for (const [n, [x, y, z]] of [[1, [0.5, 0.2, 0.3]], [2, [0.2, 0.2, 0.7]]]) {
+    await page.getByLabel(`Task ${n} a_w x (m/s², before k)`).fill(String(x));
+    await page.getByLabel(`Task ${n} a_w y (m/s², before k)`).fill(String(y));
+    await page.getByLabel(`Task ${n} a_w z (m/s², before k)`).fill(String(z));
+    await page.getByLabel(`Task ${n} duration (h)`).fill('4');
+  }
+  await page.getByRole('button', { name: 'Compute the day' }).click();
+  await res.locator('table.axes').waitFor();
+  const wb = await res.textContent();
+  assert(/A\(8\) 0\.54 m\/s²/.test(wb) && /Highest axis\s*z/.test(wb), `whole-body day per axis: ${wb}`);
+  await screenshot('daily-whole-body');
 });
 
 await step('sensors: register one, run the six-position calibration wizard on a tumble capture', async () => {

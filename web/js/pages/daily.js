@@ -1,5 +1,6 @@
 // Daily exposure builder: a worker's day from tasks (measured streams or declared tool
-// values, each with a duration) → A(8), points, status, time allowed.
+// values, each with a duration; whole-body declared tasks per axis) → A(8), points,
+// status, time allowed.
 import { api, all } from '../api.js';
 import { page, esc, num, hours, light, showError, options, VALUES } from '../ui.js';
 
@@ -30,12 +31,27 @@ export async function view() {
     const n = tbody.children.length + 1;
     tr.innerHTML = `<td><input name="name" required value="${measured ? 'measured task' : 'task'} ${n}" aria-label="Task ${n} name"></td>
       <td>${measured ? 'measured stream' : 'declared value'}</td>
-      <td>${measured ? `<select name="stream_id" aria-label="Task ${n} stream">${streamOptions}</select>` : `<input name="a_hv_m_s2" type="number" min="0" max="1000" step="any" required value="4" aria-label="Task ${n} vibration value (m/s²)" class="short">`}</td>
+      <td>${measured ? `<select name="stream_id" aria-label="Task ${n} stream">${streamOptions}</select>` : `<span class="one-value"><input name="a_hv_m_s2" type="number" min="0" max="1000" step="any" required value="4" aria-label="Task ${n} vibration value (m/s²)" class="short"></span>
+        <span class="axis-values" hidden>${['x', 'y', 'z'].map((a) => `<label>${a} <input name="a_w_${a}" type="number" min="0" max="1000" step="any" value="${a === 'z' ? 0.5 : 0.2}" aria-label="Task ${n} a_w ${a} (m/s², before k)" class="short"></label>`).join(' ')}</span>`}</td>
       <td><input name="duration_h" type="number" min="0" max="24" step="any" required value="1" aria-label="Task ${n} duration (h)" class="short"></td>
       <td><button type="button" class="link danger" aria-label="Remove task ${n}">Remove</button></td>`;
     tr.querySelector('button').addEventListener('click', () => tr.remove());
     tbody.append(tr);
+    showKind(tr);
   };
+  // Whole-body declared tasks give each axis's a_w (before k): the day combines each
+  // axis over the tasks, then takes the highest (Directive 2002/44/EC Annex B.1).
+  const kindSelect = main.querySelector('[name=kind]');
+  const showKind = (tr) => {
+    const perAxis = kindSelect.value === 'whole-body';
+    const one = tr.querySelector('.one-value');
+    if (!one) return;
+    one.hidden = perAxis;
+    one.querySelector('input').required = !perAxis;
+    tr.querySelector('.axis-values').hidden = !perAxis;
+    tr.querySelectorAll('.axis-values input').forEach((i) => { i.required = perAxis; });
+  };
+  kindSelect.addEventListener('change', () => [...tbody.children].forEach(showKind));
   addRow(false);
   main.querySelector('#add-declared').addEventListener('click', () => addRow(false));
   main.querySelector('#add-measured').addEventListener('click', () => addRow(true));
@@ -49,7 +65,9 @@ export async function view() {
       const t = { name: tr.querySelector('[name=name]').value, duration_h: Number(tr.querySelector('[name=duration_h]').value) };
       const s = tr.querySelector('[name=stream_id]');
       if (s) t.stream_id = Number(s.value);
-      else t.a_hv_m_s2 = Number(tr.querySelector('[name=a_hv_m_s2]').value);
+      else if (kindSelect.value === 'whole-body') {
+        t.a_w_m_s2 = Object.fromEntries(['x', 'y', 'z'].map((a) => [a, Number(tr.querySelector(`[name=a_w_${a}]`).value)]));
+      } else t.a_hv_m_s2 = Number(tr.querySelector('[name=a_hv_m_s2]').value);
       return t;
     });
     try {
@@ -64,10 +82,15 @@ export async function view() {
         ${light(r.status, `A(8) ${num(r.a8_m_s2)} m/s², ${num(r.points, 0)} points`)}
         <table class="kv"><tbody>
           <tr><th scope="row">Total duration</th><td>${num(r.exposure_h, 2)} h</td></tr>
-          <tr><th scope="row">Action / limit value</th><td>${eav} / ${elv} m/s² A(8); 100 / 400 points</td></tr>
+          <tr><th scope="row">Action / limit value</th><td>${eav} / ${elv} m/s² A(8); 100 / ${num(100 * (elv / eav) ** 2, 0)} points</td></tr>
+          ${r.dominant_axis ? `<tr><th scope="row">Highest axis</th><td>${esc(r.dominant_axis)} (each axis combined over the tasks first)</td></tr>` : ''}
+          ${r.vdv_m_s1_75 != null ? `<tr><th scope="row">Daily VDV</th><td>${num(r.vdv_m_s1_75)} m/s^1.75 (action / limit 9.1 / 21), ${esc((r.vdv_status ?? '').replaceAll('_', ' '))}</td></tr>` : ''}
           <tr><th scope="row">Time left at this mix before the action value</th><td>${hours(left(eav))}</td></tr>
           <tr><th scope="row">Time left at this mix before the limit value</th><td>${hours(left(elv))}</td></tr>
         </tbody></table>
+        ${r.axes ? `<h4>Axes</h4><table class="axes"><thead><tr><th>Axis</th><th>k</th><th>A(8) (m/s²)</th><th>Points</th><th>VDV (m/s^1.75)</th></tr></thead><tbody>${
+          ['x', 'y', 'z'].map((a) => `<tr><td>${a}</td><td>${num(r.k?.[a], 1)}</td><td>${num(r.axes[a].a8_m_s2)}</td><td>${num(r.axes[a].points, 0)}</td><td>${r.axes[a].vdv_m_s1_75 != null ? num(r.axes[a].vdv_m_s1_75) : '—'}</td></tr>`).join('')
+        }</tbody></table>` : ''}
         <h4>Tasks</h4>
         <table><thead><tr><th>Task</th><th>Duration (h)</th><th>Partial A(8) (m/s²)</th><th>Points</th></tr></thead><tbody>${
           (r.partials ?? []).map((p, i) => `<tr><td>${esc(p.name)}</td><td>${num(tasks[i]?.duration_h)}</td><td>${num(p.a8_m_s2)}</td><td>${num(p.points, 0)}</td></tr>`).join('')
