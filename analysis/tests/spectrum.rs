@@ -1345,3 +1345,83 @@ proptest! {
         prop_assert_eq!(sg.psd_m2_s4_hz.len(), psd.segments);
     }
 }
+
+/// Weighted one-third-octave bands summed give the weighted r.m.s. the time-domain
+/// filter gives (ISO 2631-1:1997, a_w = [Σ (W_i a_i)²]^½), on multisines whose tones
+/// sit at band centres: Wh (hand-arm) at 2 kHz and Wk / Wd (whole-body) at 1 kHz.
+/// Both sides also equal the analytic √Σ (|H(f_i)| A_i / √2)².
+#[test]
+fn weighted_band_sum_is_the_time_domain_weighted_rms() {
+    use analysis::weighting::{Weighting, WeightingFilter};
+    let cases: [(Weighting, f64, &[(i32, f64)]); 3] = [
+        (
+            Weighting::Wh,
+            2000.0,
+            &[(-21, 1.0), (-15, 2.0), (-9, 1.5), (-3, 0.8), (1, 0.5)],
+        ),
+        (
+            Weighting::Wk,
+            1000.0,
+            &[(-30, 0.6), (-24, 1.0), (-20, 1.2), (-15, 0.7), (-9, 0.4)],
+        ),
+        (
+            Weighting::Wd,
+            1000.0,
+            &[(-30, 1.0), (-27, 0.8), (-22, 0.5), (-15, 0.3)],
+        ),
+    ];
+    for (weighting, rate_hz, tones) in cases {
+        let n = (200.0 * rate_hz) as usize;
+        let x: Vec<f64> = (0..n)
+            .map(|i| {
+                let t = i as f64 / rate_hz;
+                tones
+                    .iter()
+                    .map(|&(band, amplitude)| {
+                        let f = ThirdOctaveBand::new(band).centre_hz;
+                        amplitude * (std::f64::consts::TAU * f * t + f64::from(band)).sin()
+                    })
+                    .sum()
+            })
+            .collect();
+        let analytic = tones
+            .iter()
+            .map(|&(band, amplitude)| {
+                let f = analysis::units::Hertz::new(ThirdOctaveBand::new(band).centre_hz).unwrap();
+                (weighting.magnitude(f) * amplitude).powi(2) / 2.0
+            })
+            .sum::<f64>()
+            .sqrt();
+        // The time domain: the weighting filter, its settling time left out.
+        let filter = WeightingFilter::new(weighting, fs(rate_hz)).unwrap();
+        let weighted = filter.apply(&x);
+        let settled = &weighted[(filter.settling_time_s() * rate_hz) as usize + 1..];
+        let time_domain =
+            (settled.iter().map(|v| v * v).sum::<f64>() / settled.len() as f64).sqrt();
+        // The bands: Welch PSD, one-third-octave bands, weighted and summed.
+        let mut planner = SpectrumPlanner::new();
+        let psd =
+            spectrum::welch(&mut planner, &x, fs(rate_hz), &WelchConfig::hann(1 << 15)).unwrap();
+        let config = ThirdOctaveConfig {
+            min_hz: 0.8,
+            max_hz: rate_hz / 2.5,
+            ..Default::default()
+        };
+        let bands = spectrum::third_octave(&psd, &config)
+            .unwrap()
+            .weighted(weighting);
+        let band_sum = bands.weighted_total_rms_m_s2;
+        assert!(
+            (time_domain / analytic - 1.0).abs() < 2e-3,
+            "{weighting:?}: time domain {time_domain} vs analytic {analytic}"
+        );
+        assert!(
+            (band_sum / time_domain - 1.0).abs() < 5e-3,
+            "{weighting:?}: band sum {band_sum} vs time domain {time_domain}"
+        );
+        // Each band is its own r.m.s. times the factor at its centre.
+        let band = bands.bands.iter().find(|b| b.index == tones[0].0).unwrap();
+        let f = analysis::units::Hertz::new(band.centre_hz).unwrap();
+        assert_eq!(band.weighting_factor, weighting.magnitude(f));
+    }
+}

@@ -66,7 +66,8 @@ pub use realfft::num_complex::Complex;
 pub use segmented::{SEGMENT_RATE_TOLERANCE_REL, welch_over_segments};
 pub use third_octave::{
     BandIntegration, NOMINAL_MANTISSAS, REFERENCE_FREQUENCY_HZ, ThirdOctaveBand, ThirdOctaveConfig,
-    ThirdOctaveLevel, ThirdOctaveSpectrum, nominal_frequency_hz, third_octave, third_octave_bands,
+    ThirdOctaveLevel, ThirdOctaveSpectrum, WeightedBand, WeightedThirdOctave, nominal_frequency_hz,
+    third_octave, third_octave_bands,
 };
 pub use welch::{Psd, Spectrogram, WelchConfig, WelchStream, spectrogram, welch, welch_triaxial};
 pub use window::{Detrend, Window};

@@ -247,6 +247,74 @@ pub fn third_octave(psd: &Psd, config: &ThirdOctaveConfig) -> Result<ThirdOctave
     })
 }
 
+/// A band's r.m.s. times the frequency weighting's factor at its centre.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WeightedBand {
+    /// Band index n relative to 1 kHz.
+    pub index: i32,
+    /// Nominal mid-band frequency (label), Hz.
+    pub nominal_hz: f64,
+    /// Exact mid-band frequency, Hz.
+    pub centre_hz: f64,
+    /// |H(j2π f_m)| of the weighting at the exact mid-band frequency (ISO 8041-1
+    /// Annex B; the factors ISO 2631-1 Table 3 and ISO 5349-1 Table A.2 tabulate at the
+    /// nominal frequencies, rounded).
+    pub weighting_factor: f64,
+    /// W_i · a_i, m/s².
+    pub weighted_rms_m_s2: f64,
+}
+
+/// One-third-octave band values weighted band by band, and their sum.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WeightedThirdOctave {
+    /// The frequency weighting (`Wh`, `Wd`, `Wk`, …).
+    pub weighting: crate::weighting::Weighting,
+    /// Bands in ascending frequency.
+    pub bands: Vec<WeightedBand>,
+    /// a_w = √(Σ (W_i a_i)²) over the bands, m/s²: the weighted r.m.s. the
+    /// time-domain filter gives, to the extent the bands cover the weighting's range
+    /// and the weighting is flat enough across each band.
+    pub weighted_total_rms_m_s2: f64,
+}
+
+impl ThirdOctaveSpectrum {
+    /// Each band weighted by `weighting`'s factor at its exact mid-band frequency, and
+    /// the weighted r.m.s. summed from them:
+    ///
+    /// ```text
+    /// a_w = [ Σ_i (W_i · a_i)² ]^½        (ISO 2631-1:1997, a_w from one-third-octave
+    ///                                      band values; ISO 5349-1:2001 Annex A)
+    /// W_i = |H(j2π f_m,i)|                 (the exact analogue weighting, ISO 8041-1)
+    /// ```
+    pub fn weighted(&self, weighting: crate::weighting::Weighting) -> WeightedThirdOctave {
+        let bands: Vec<WeightedBand> = self
+            .bands
+            .iter()
+            .map(|level| {
+                let factor = crate::units::Hertz::new(level.band.centre_hz)
+                    .map_or(0.0, |f| weighting.magnitude(f));
+                WeightedBand {
+                    index: level.band.index,
+                    nominal_hz: level.band.nominal_hz,
+                    centre_hz: level.band.centre_hz,
+                    weighting_factor: factor,
+                    weighted_rms_m_s2: factor * level.band_rms_m_s2,
+                }
+            })
+            .collect();
+        let total = bands
+            .iter()
+            .map(|b| b.weighted_rms_m_s2.powi(2))
+            .sum::<f64>()
+            .sqrt();
+        WeightedThirdOctave {
+            weighting,
+            bands,
+            weighted_total_rms_m_s2: total,
+        }
+    }
+}
+
 impl Psd {
     /// r.m.s. in an arbitrary band `[lower_hz, upper_hz]`, m/s², integrated as
     /// `integration` says (see [`third_octave`]).

@@ -320,6 +320,24 @@ pub struct StreamThirdOctave {
     /// z axis bands.
     #[schema(value_type = Object)]
     pub z: analysis::spectrum::ThirdOctaveSpectrum,
+    /// With `kind`: each axis's bands weighted by its exposure weighting (hand-arm Wh;
+    /// whole-body Wd, Wd, Wk), before the k factors, with a_w summed from the bands.
+    #[schema(value_type = Option<Object>)]
+    pub weighted: Option<WeightedAxes>,
+}
+
+/// The weighted bands of x, y and z.
+#[derive(Debug, Clone, serde::Serialize, utoipa::ToSchema)]
+pub struct WeightedAxes {
+    /// x.
+    #[schema(value_type = Object)]
+    pub x: analysis::spectrum::WeightedThirdOctave,
+    /// y.
+    #[schema(value_type = Object)]
+    pub y: analysis::spectrum::WeightedThirdOctave,
+    /// z.
+    #[schema(value_type = Object)]
+    pub z: analysis::spectrum::WeightedThirdOctave,
 }
 
 /// One-third-octave bands from `min_hz` to `max_hz` (clipped below Nyquist).
@@ -329,7 +347,7 @@ pub fn third_octave(
     min_hz: f64,
     max_hz: f64,
 ) -> Result<StreamThirdOctave, analysis::Error> {
-    third_octave_of(&m.plan, &mut m.replay()?, segment_len, min_hz, max_hz)
+    third_octave_of(&m.plan, &mut m.replay()?, segment_len, min_hz, max_hz, None)
 }
 
 /// [`third_octave`] of a segmented record read piece by piece.
@@ -339,6 +357,7 @@ pub fn third_octave_of(
     segment_len: usize,
     min_hz: f64,
     max_hz: f64,
+    kind: Option<analysis::exposure::ExposureKind>,
 ) -> Result<StreamThirdOctave, analysis::Error> {
     let config = WelchConfig::hann(segment_len);
     let (rate, [px, py, pz]) = welch_over_segments(plan, source, &config)?;
@@ -348,12 +367,23 @@ pub fn third_octave_of(
         max_hz,
         ..Default::default()
     };
+    let [x, y, z] = [&px, &py, &pz].map(|psd| analysis::spectrum::third_octave(psd, &bands));
+    let (x, y, z) = (x?, y?, z?);
+    let weighted = kind.map(|kind| {
+        let [(wx, _), (wy, _), (wz, _)] = analysis::exposure::assessment::axis_weightings(kind);
+        WeightedAxes {
+            x: x.weighted(wx),
+            y: y.weighted(wy),
+            z: z.weighted(wz),
+        }
+    });
     Ok(StreamThirdOctave {
         sample_rate_hz: rate,
         segment_len,
-        x: analysis::spectrum::third_octave(&px, &bands)?,
-        y: analysis::spectrum::third_octave(&py, &bands)?,
-        z: analysis::spectrum::third_octave(&pz, &bands)?,
+        x,
+        y,
+        z,
+        weighted,
     })
 }
 

@@ -374,9 +374,14 @@ pub struct ThirdOctaveQuery {
     pub max_hz: Option<f64>,
     /// Welch segment length (default as for the spectrum).
     pub segment_len: Option<usize>,
+    /// `hand-arm` or `whole-body`: also each band weighted by the axis's weighting
+    /// (Wh; Wd, Wd, Wk) and a_w summed from the bands, `weighted.{x,y,z}`.
+    #[param(value_type = Option<String>)]
+    pub kind: Option<ExposureKind>,
 }
 
-/// One-third-octave band r.m.s. of each axis (base-10 centres, exact and nominal labels).
+/// One-third-octave band r.m.s. of each axis (base-10 centres, exact and nominal labels);
+/// with `kind`, weighted band by band and summed to a_w = √Σ (W_i a_i)².
 #[utoipa::path(get, path = "/api/v1/streams/{id}/third-octave", tag = "analyses",
     params(("id" = i64, Path, description = "Stream id"), ThirdOctaveQuery),
     responses((status = 200, body = analyses::StreamThirdOctave), (status = 404, body = Problem), (status = 422, body = Problem)))]
@@ -395,12 +400,18 @@ async fn stream_third_octave(
         &stream,
         &samples,
         "third_octave",
-        json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
+        match q.kind {
+            // Unweighted bands keep the key they were stored under.
+            None => json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
+            Some(kind) => {
+                json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz, "kind": kind})
+            }
+        },
         None,
         move |source, nominal_hz| {
             let plan = stored_plan(source, nominal_hz)?;
             to_value(analyses::third_octave_of(
-                &plan, source, len, min_hz, max_hz,
+                &plan, source, len, min_hz, max_hz, q.kind,
             )?)
         },
     )

@@ -239,7 +239,7 @@ async fn stream_inputs(
                 move |source, nominal_hz| {
                     let plan = stored::stored_plan(source, nominal_hz)?;
                     stored::to_value(analyses::third_octave_of(
-                        &plan, source, len, min_hz, max_hz,
+                        &plan, source, len, min_hz, max_hz, None,
                     )?)
                 },
             )

@@ -203,6 +203,53 @@ async fn analyses_of_a_drill_session(app: TestApp) {
         .await;
     assert_eq!(s, StatusCode::OK, "{bands}");
     assert!(!bands["z"]["bands"].as_array().unwrap().is_empty());
+    assert!(
+        bands["weighted"].is_null(),
+        "weighted only when a kind is asked"
+    );
+    // Weighted band by band (Wh on every axis for hand-arm), each band its r.m.s. times
+    // the factor at its centre; the bands summed give the time-domain a_hw of the
+    // exposure document to 2 % (measured 0.4–0.7 %): a Welch estimate over ideal bands
+    // of 1–400 Hz against the filter, the drill's energy lying inside those bands.
+    let (s, weighted) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/streams/{drill}/third-octave?min_hz=1&max_hz=400&kind=hand-arm"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{weighted}");
+    let (s, exposure) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/streams/{drill}/exposure?kind=hand-arm"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{exposure}");
+    for axis in ["x", "y", "z"] {
+        let w = &weighted["weighted"][axis];
+        assert_eq!(w["weighting"], "Wh");
+        let plain = weighted[axis]["bands"].as_array().unwrap();
+        for (band, level) in w["bands"].as_array().unwrap().iter().zip(plain) {
+            let expected = band["weighting_factor"].as_f64().unwrap()
+                * level["band_rms_m_s2"].as_f64().unwrap();
+            assert!(
+                (band["weighted_rms_m_s2"].as_f64().unwrap() - expected).abs()
+                    <= 1e-12 * expected.max(1e-12)
+            );
+        }
+        let band_sum = w["weighted_total_rms_m_s2"].as_f64().unwrap();
+        let time_domain = exposure["axes"][axis]["weighted_rms_m_s2"]
+            .as_f64()
+            .unwrap();
+        assert!(
+            (band_sum / time_domain - 1.0).abs() < 0.02,
+            "{axis}: band sum {band_sum} vs time domain {time_domain}"
+        );
+    }
 
     let (s, t) = app
         .call(
