@@ -1353,7 +1353,9 @@ proptest! {
 #[test]
 fn weighted_band_sum_is_the_time_domain_weighted_rms() {
     use analysis::weighting::{Weighting, WeightingFilter};
-    let cases: [(Weighting, f64, &[(i32, f64)]); 3] = [
+    // (weighting, sample rate, tones as (band index, amplitude))
+    type Case = (Weighting, f64, &'static [(i32, f64)]);
+    let cases: [Case; 3] = [
         (
             Weighting::Wh,
             2000.0,
