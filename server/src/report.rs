@@ -477,10 +477,13 @@ pub struct TaskInput {
 
 /// The daily report of a subject: the tasks of the day and their sum. The time to
 /// reach a value assumes the same mix of tasks: A(8) ∝ √T, so T_v = T · (v / A(8))².
+/// `per_axis`: a whole-body day combined axis by axis (its tasks gave each axis), whose
+/// rows show each task's highest axis.
 pub fn daily_document(
     subject: &Subject,
     study: &Study,
     day: &WorkdayExposure,
+    per_axis: bool,
     tasks: &[TaskInput],
     request_json: &str,
 ) -> ReportDocument {
@@ -515,10 +518,23 @@ pub fn daily_document(
         exposure_kind: kind.name().into(),
         limits: limits(kind),
         summary: Summary {
-            basis: format!(
-                "The working day of {} task(s), A(8) = √(Σ A_i(8)²) (ISO 5349-1 Annex A); times to reach assume the same mix of tasks.",
-                tasks.len()
-            ),
+            basis: match (kind, per_axis) {
+                (ExposureKind::WholeBody, true) => format!(
+                    "The working day of {} task(s), each axis combined over the tasks, A_j(8) = k_j·√(Σ a_wj,i² T_i / 8 h), \
+                     and A(8) the highest axis (Directive 2002/44/EC Annex B.1); each task is listed at its highest axis; \
+                     times to reach assume the same mix of tasks.",
+                    tasks.len()
+                ),
+                (ExposureKind::WholeBody, false) => format!(
+                    "The working day of {} task(s), each given as its highest k-weighted a_w, A(8) = √(Σ A_i(8)²); \
+                     times to reach assume the same mix of tasks.",
+                    tasks.len()
+                ),
+                (ExposureKind::HandArm, _) => format!(
+                    "The working day of {} task(s), A(8) = √(Σ A_i(8)²) (ISO 5349-1 Annex A); times to reach assume the same mix of tasks.",
+                    tasks.len()
+                ),
+            },
             exposure_h: Figure::new(day.exposure_h, "h"),
             a8: ms2(day.a8_m_s2),
             points: points(day.points),

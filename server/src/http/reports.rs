@@ -381,8 +381,16 @@ async fn daily_report(
     }
     // The report's headline is the day `POST /exposure/daily` computes (whole-body
     // axis by axis), shown as one value per task.
-    let day = stored::day_of(req.kind, &tasks)?.summary();
-    let doc = report::daily_document(&subject, &study, &day, &inputs, &request_json);
+    let day = stored::day_of(req.kind, &tasks)?;
+    let per_axis = matches!(day, stored::Day::WholeBody(_));
+    let doc = report::daily_document(
+        &subject,
+        &study,
+        &day.summary(),
+        per_axis,
+        &inputs,
+        &request_json,
+    );
     let stem = format!("vibrolab-daily-{}-report", file_stem(&subject.code));
     let format = q.format.unwrap_or_default();
     if matches!(format, ReportFormat::Csv) {

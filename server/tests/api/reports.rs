@@ -462,6 +462,29 @@ async fn daily_report_of_a_subject(app: TestApp) {
             .starts_with(&format!("stream {}", f.drill))
     );
 
+    // A whole-body day given per axis: the report prints the day the API computes
+    // (each axis over the tasks, then the highest: 0.539 m/s² on z) and says so.
+    let wb = json!({"subject_id": f.subject_id, "kind": "whole-body", "tasks": [
+        {"name": "road", "a_w_m_s2": {"x": 0.5, "y": 0.2, "z": 0.3}, "duration_h": 4},
+        {"name": "track", "a_w_m_s2": {"x": 0.2, "y": 0.2, "z": 0.7}, "duration_h": 4}]});
+    let (s, wb_report) = app
+        .call(
+            Some(&f.admin),
+            Method::POST,
+            "/api/v1/exposure/daily/report?format=json",
+            Some(wb),
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{wb_report}");
+    assert_eq!(wb_report["summary"]["a8"]["text"], "0.539", "{wb_report}");
+    let basis = wb_report["summary"]["basis"].as_str().unwrap();
+    assert!(
+        basis.contains("highest axis") && basis.contains("Annex B.1"),
+        "{basis}"
+    );
+    // The road's highest axis is x: 1.4 · 0.5 · √(4/8) = 0.495 m/s².
+    assert_eq!(wb_report["tasks"][0]["a8"]["text"], "0.495", "{wb_report}");
+
     // A task with both a value and a stream names the task; nothing is rendered.
     let (s, problem) = app
         .call(
