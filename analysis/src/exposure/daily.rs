@@ -551,6 +551,15 @@ pub fn whole_body_day(tasks: &[WholeBodyTask], k: [f64; 3]) -> Result<WholeBodyD
         }
         let vdv = match &task.vdv {
             Some(measured) => {
+                if !(measured.measured_s.is_finite() && measured.measured_s > 0.0) {
+                    return Err(Error::invalid(
+                        format!("tasks[{i}].vdv_measured_s"),
+                        format!(
+                            "must be a finite positive duration, got {}",
+                            measured.measured_s
+                        ),
+                    ));
+                }
                 let mut scaled = [0.0; 3];
                 for axis in 0..3 {
                     let field = format!("tasks[{i}].vdv_m_s1_75.{}", AXIS_NAMES[axis]);
@@ -559,15 +568,6 @@ pub fn whole_body_day(tasks: &[WholeBodyTask], k: [f64; 3]) -> Result<WholeBodyD
                         return Err(Error::invalid(
                             field,
                             format!("must be finite and non-negative, got {v}"),
-                        ));
-                    }
-                    if !(measured.measured_s.is_finite() && measured.measured_s > 0.0) {
-                        return Err(Error::invalid(
-                            format!("tasks[{i}].vdv_measured_s"),
-                            format!(
-                                "must be a finite positive duration, got {}",
-                                measured.measured_s
-                            ),
                         ));
                     }
                     scaled[axis] = k[axis] * scaled_vdv(v, measured.measured_s, task.duration_h)?;

@@ -11,8 +11,9 @@
 //! The value is exactly what `str::parse::<f64>` gives for the same text once
 //! the quotes and spaces are removed and a decimal comma is made a point: the
 //! grammar is std's (`[+-]digits[.digits][(e|E)[+-]digits]`, at least one
-//! mantissa digit), checked here, and the conversion is fast-float2's, which is
-//! correctly rounded as std's is. `nan`, `inf`, `infinity`, `ovf`, C's
+//! mantissa digit), checked here, and the conversion is correctly rounded as
+//! std's is: from the digits read, by Clinger's exact path or Eisel–Lemire
+//! ([`magnitude_of`]), else fast-float2's from the text. `nan`, `inf`, `infinity`, `ovf`, C's
 //! `nan(…)`, MSVC's `1.#INF`/`1.#IND`/`1.#QNAN` and values that overflow f64
 //! are [`NumberError::NonFinite`].
 //!
@@ -109,15 +110,14 @@ fn parse_prefix(
     let sign_len = usize::from(matches!(text.first(), Some(b'-' | b'+')));
     let (scan, body_len) = scan(&text[sign_len..], decimal).ok_or(NumberError::Invalid)?;
     let number = &text[..sign_len + body_len];
-    let value = match scan.exact_value() {
+    let value = match scan.magnitude() {
         Some(magnitude) if sign_len == 1 && text[0] == b'-' => -magnitude,
         Some(magnitude) => magnitude,
-        None => match scan.mark {
-            Some(DecimalSeparator::Comma) => {
-                convert_with_point(number, sign_len + scan.mark_at).ok_or(NumberError::Invalid)?
-            }
-            _ => fast_float2::parse::<f64, _>(number).map_err(|_| NumberError::Invalid)?,
-        },
+        None => {
+            let comma_at =
+                (scan.mark == Some(DecimalSeparator::Comma)).then_some(sign_len + scan.mark_at);
+            convert_text(number, comma_at).ok_or(NumberError::Invalid)?
+        }
     };
     if !value.is_finite() {
         return Err(NumberError::NonFinite);
@@ -145,8 +145,8 @@ pub(crate) struct Plain {
 /// five-digit exponent (what every exporter prints). `None` for anything else; the
 /// caller then takes the general path ([`parse_number`]), which reads every number
 /// std reads and names the reason for the rest. Where both answer they agree: the
-/// value is Clinger's one correctly rounded operation when the digits allow it, else
-/// fast-float2's, and the grid is [`Scan::grid`]'s rule.
+/// value is [`magnitude_of`]'s (the general path's too), and the grid is
+/// [`Scan::grid`]'s rule.
 pub(crate) fn parse_plain(text: &[u8], decimal: DecimalSeparator) -> Option<(Plain, usize)> {
     let mark = match decimal {
         DecimalSeparator::Point => b'.',
@@ -220,26 +220,41 @@ pub(crate) fn parse_plain(text: &[u8], decimal: DecimalSeparator) -> Option<(Pla
     };
     let grid = grid_of(significant, trailing_zeros, decimals);
     let number = &text[..end];
-    let magnitude = match mantissa {
-        0 => Some(0.0),
-        m if m <= 1 << 53 => EXACT_POWERS_OF_TEN
-            .get(decimals.unsigned_abs() as usize)
-            .map(|&power| match decimals > 0 {
-                true => m as f64 / power,
-                false => m as f64 * power,
-            }),
-        _ => None,
-    };
-    let magnitude = magnitude.or_else(|| eisel_lemire(mantissa, -decimals));
-    let value = match magnitude {
+    let value = match magnitude_of(mantissa, -decimals) {
         Some(magnitude) if text[0] == b'-' => -magnitude,
         Some(magnitude) => magnitude,
-        None => match decimal {
-            DecimalSeparator::Comma if marked => convert_with_point(number, integer_end)?,
-            _ => fast_float2::parse::<f64, _>(number).ok()?,
-        },
+        None => {
+            let comma_at = (decimal == DecimalSeparator::Comma && marked).then_some(integer_end);
+            convert_text(number, comma_at)?
+        }
     };
     value.is_finite().then_some((Plain { value, grid }, end))
+}
+
+/// `mantissa × 10^exponent10` for a mantissa read exactly (at most 19 digits): 0, or
+/// Clinger's one correctly rounded operation (an integer up to 2^53 times or over an
+/// exact power of ten), or [`eisel_lemire`]; `None` when neither settles it and the
+/// text must be converted ([`convert_text`]).
+fn magnitude_of(mantissa: u64, exponent10: i64) -> Option<f64> {
+    if mantissa == 0 {
+        return Some(0.0);
+    }
+    if mantissa <= 1 << 53
+        && let Some(&power) = EXACT_POWERS_OF_TEN.get(exponent10.unsigned_abs() as usize)
+    {
+        let m = mantissa as f64;
+        return Some(if exponent10 < 0 { m / power } else { m * power });
+    }
+    eisel_lemire(mantissa, exponent10)
+}
+
+/// Converts a number's text (fast-float2), its decimal comma at `comma_at` read as a
+/// point.
+fn convert_text(number: &[u8], comma_at: Option<usize>) -> Option<f64> {
+    match comma_at {
+        Some(at) => convert_with_point(number, at),
+        None => fast_float2::parse::<f64, _>(number).ok(),
+    }
 }
 
 /// `w × 10^q` correctly rounded to the nearest f64 (ties to even), for a non-zero `w`
@@ -364,24 +379,14 @@ const EXACT_POWERS_OF_TEN: [f64; 23] = [
 ];
 
 impl Scan {
-    /// The magnitude when it is found with one correctly rounded operation
-    /// (Clinger's fast path: an integer below 2^53 times or over an exact power of
-    /// ten), as fast-float2 and std themselves start; `None` for the rest.
-    fn exact_value(&self) -> Option<f64> {
-        if self.mantissa_digits == 0 {
-            return Some(0.0);
+    /// The magnitude from the digits read ([`magnitude_of`]) while they fit a u64;
+    /// `None` for the rest, whose text is converted.
+    fn magnitude(&self) -> Option<f64> {
+        match self.mantissa_digits {
+            0 => Some(0.0),
+            1..=19 => magnitude_of(self.mantissa, self.exponent10),
+            _ => None,
         }
-        if self.mantissa_digits > 19 || self.mantissa > 1 << 53 {
-            return None;
-        }
-        let mantissa = self.mantissa as f64;
-        let power =
-            EXACT_POWERS_OF_TEN.get(usize::try_from(self.exponent10.unsigned_abs()).ok()?)?;
-        Some(if self.exponent10 < 0 {
-            mantissa / power
-        } else {
-            mantissa * power
-        })
     }
 
     /// The grid closest to the printed decimals on which the value is an
