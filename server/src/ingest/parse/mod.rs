@@ -1251,6 +1251,9 @@ impl Parser {
                 ClockStep::Backwards => {
                     return self.reject(number, RejectReason::TimestampNotMonotonic, text);
                 }
+                ClockStep::OutOfRange => {
+                    return self.reject(number, RejectReason::InvalidNumber, text);
+                }
             }
         }
         self.reset_pending = false;

@@ -108,6 +108,8 @@ pub(crate) enum ClockStep {
     Restart(f64),
     /// Time went backwards by less than a restart: the line is rejected.
     Backwards,
+    /// A value a 32-bit `millis()`/`micros()` counter cannot hold: the line is rejected.
+    OutOfRange,
 }
 
 /// Unwraps a device clock, sample by sample.
@@ -135,6 +137,13 @@ impl ClockTracker {
 
     /// Takes one printed time, in ticks of the clock.
     pub fn push(&mut self, ticks: f64) -> ClockStep {
+        // A 32-bit counter prints 0 ≤ ticks < 2³²: anything else (`37e031` from a
+        // corrupted line) is no reading of it.
+        if let Some(wrap) = self.clock.wrap_ticks()
+            && !(0.0..wrap).contains(&ticks)
+        {
+            return ClockStep::OutOfRange;
+        }
         let tick_s = self.clock.tick_s();
         let Some(last) = self.last_ticks else {
             self.last_ticks = Some(ticks);
@@ -570,6 +579,12 @@ mod tests {
         let mut clock = ClockTracker::new(DeviceClock::Millis);
         clock.push(37_002.0);
         assert_eq!(clock.push(12.0), ClockStep::Restart(0.012));
+        // A stamp no 32-bit counter holds (`37e031`, a corrupted line) is refused and
+        // leaves the clock where it was.
+        assert_eq!(clock.push(37e31), ClockStep::OutOfRange);
+        assert_eq!(clock.push(4_294_967_296.0), ClockStep::OutOfRange);
+        assert_eq!(clock.push(-1.0), ClockStep::OutOfRange);
+        assert!(matches!(clock.push(14.0), ClockStep::Next(t) if (t - 0.014).abs() < 1e-12));
     }
 
     #[test]
