@@ -804,11 +804,23 @@ impl Assigner {
         // Until the fit has enough points its slope is noisier than the mean
         // interval T₀ (whose bias, the lost-line fraction, matters only far out).
         let line = &self.line;
-        let (a, b) = match line.line() {
-            Some(fitted) if line.n >= SLOPE_FIT_MIN_POINTS => fitted,
-            _ => ((line.st - self.t0 * line.sk) / line.n, self.t0),
+        let fitted = match line.n >= SLOPE_FIT_MIN_POINTS {
+            true => line.line(),
+            false => None,
         };
-        let predicted = ((ti - self.first_stamp_s - a) / b).round();
+        let (a, b) = fitted.unwrap_or(((line.st - self.t0 * line.sk) / line.n, self.t0));
+        let offset = ti - self.first_stamp_s;
+        let predicted = round_half_away((offset - a) / b);
+        // Nearly every stamp is the next index. Taken from `k`, not from the quotient,
+        // the index and the sums it updates do not wait for the division: the fits of
+        // successive stamps overlap.
+        if let Some(step) = self.k.checked_add(1)
+            && predicted == f64::from(step)
+        {
+            self.k = step;
+            self.line.push(f64::from(step), offset);
+            return (step, false);
+        }
         // Never back: a stamp early by more than half an interval is a duplicate.
         let next = if predicted <= f64::from(self.k) {
             self.k
@@ -821,7 +833,7 @@ impl Assigner {
         } else {
             self.filled += (next - self.k - 1) as usize;
             self.k = next;
-            self.line.push(f64::from(next), ti - self.first_stamp_s);
+            self.line.push(f64::from(next), offset);
             (next, false)
         }
     }
@@ -829,6 +841,24 @@ impl Assigner {
     /// Grid samples so far.
     fn samples(&self) -> usize {
         self.k as usize + 1
+    }
+}
+
+/// `x.round()` (half away from zero), without the call into libm that `f64::round`
+/// makes on a baseline x86-64: the integer part by truncation, exact below 2^52.
+fn round_half_away(x: f64) -> f64 {
+    const EXACT: f64 = (1u64 << 52) as f64;
+    if !(x.abs() < EXACT) {
+        return x;
+    }
+    let whole = x as i64 as f64;
+    let fraction = x - whole;
+    if fraction >= 0.5 {
+        whole + 1.0
+    } else if fraction <= -0.5 {
+        whole - 1.0
+    } else {
+        whole
     }
 }
 
@@ -972,6 +1002,44 @@ impl<'s> SegmentGrid<'s> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn round_half_away_is_std_round() {
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut cases = vec![
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            0.499_999_999_999_999_94,
+            -0.499_999_999_999_999_94,
+            4_503_599_627_370_495.5,
+            4_503_599_627_370_497.0,
+            1e300,
+            -1e300,
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for _ in 0..100_000 {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
+            cases.push((unit - 0.25) * 10f64.powi((state % 20) as i32));
+            cases.push((state >> 40) as f64 / 2.0);
+        }
+        for x in cases {
+            let (got, want) = (round_half_away(x), x.round());
+            assert!(
+                got == want || (got.is_nan() && want.is_nan()),
+                "{x}: {got} vs {want}"
+            );
+        }
+    }
 
     fn assert_rel(got: f64, want: f64, rel: f64) {
         assert!(

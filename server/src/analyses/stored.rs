@@ -1,9 +1,17 @@
 //! A stored stream read chunk by chunk, for the analyses that stream
 //! ([`analysis::replay`]): each pass reads the chunks the stream's identity covers
-//! in pages from the database (only their headers when a pass needs the times and
-//! those are uniform), decodes and calibrates them on a second thread a few chunks
-//! ahead of the analysis, so an analysis of an 8-hour stream holds a page of
-//! compressed chunks and a few decoded ones, not the stream.
+//! in pages from the database, decodes and calibrates them on a second thread a
+//! few chunks ahead of the analysis, so an analysis of an 8-hour stream holds a
+//! page of compressed chunks and a few decoded ones, not the stream.
+//!
+//! The first pass (over the times, to plan the segments) keeps what the later ones
+//! need: the compressed chunks while they fit in [`KEPT_BYTES`] (an hour at 1 kHz
+//! does), so the database is read once; and when every chunk's time is uniform,
+//! its header's `t0` and `dt` (24 bytes a chunk), so the other passes over the
+//! times read nothing at all. SQLite reads a whole blob even for
+//! `substr(payload, 1, 48)`, so a prefix costs as much as the chunk there; the
+//! prefixes are read only past the kept budget, where PostgreSQL fetches the first
+//! TOAST slice alone.
 
 use analysis::exposure::{CLIPPING_FRACTION, ClippingCount};
 use analysis::replay::{Columns, Piece, Replay};
@@ -11,14 +19,20 @@ use analysis::replay::{Columns, Piece, Replay};
 use crate::db::samples::StoredChunk;
 use crate::db::{self, Db};
 use crate::domain::Calibration;
-use crate::store::codec;
+use crate::store::codec::{self, UniformTime};
 
 /// Chunks read from the database per query.
 const PAGE_CHUNKS: i64 = 64;
 /// Compressed chunks kept in memory between the passes of one analysis, bytes: a
-/// stream whose times are not uniform (read whole by the passes over the times)
-/// and this small is read from the database once, a longer one once per pass.
+/// stream this small is read from the database once, a longer one once by the
+/// passes over the times (whole, or its headers alone) and once by the pass over
+/// the values.
 const KEPT_BYTES: usize = 32 << 20;
+/// Decoded chunks handed from the decoding thread to the analysis at a time: one
+/// hand-over (a wake-up of the other thread) per batch, not per chunk.
+const BATCH_CHUNKS: usize = 16;
+/// Batches the decoding thread reads ahead of the analysis.
+const BATCHES_AHEAD: usize = 2;
 
 /// The first `chunks` chunks of a stored stream, calibrated, as a [`Replay`]. It
 /// blocks on the database: run it on the CPU pool, never on the async runtime.
@@ -31,12 +45,15 @@ pub struct StoredStream {
     calibration: Option<Calibration>,
     clipping_range_m_s2: Option<f64>,
     clipping: Option<ClippingCount>,
-    /// The compressed chunks, while they fit in [`KEPT_BYTES`]; `None` once they
-    /// did not (then every pass reads them again).
+    /// Every chunk, compressed, once a pass over the times has read them all
+    /// within [`KEPT_BYTES`].
     kept: Option<Vec<StoredChunk>>,
-    kept_complete: bool,
+    /// Every chunk's time, once a pass over the times has found them all uniform.
+    uniform: Option<Vec<UniformTime>>,
     page_chunks: i64,
     kept_bytes: usize,
+    /// Queries made to the database so far (pages and header pages).
+    queries: std::sync::atomic::AtomicUsize,
 }
 
 impl StoredStream {
@@ -61,10 +78,11 @@ impl StoredStream {
             calibration,
             clipping_range_m_s2,
             clipping: None,
-            kept: Some(Vec::new()),
-            kept_complete: false,
+            kept: None,
+            uniform: None,
             page_chunks: PAGE_CHUNKS,
             kept_bytes: KEPT_BYTES,
+            queries: Default::default(),
         }
     }
 
@@ -77,7 +95,14 @@ impl StoredStream {
         self
     }
 
+    /// Queries made to the database so far.
+    pub fn queries(&self) -> usize {
+        self.queries.load(std::sync::atomic::Ordering::Relaxed)
+    }
+
     fn read_page(&self, first: i64) -> analysis::Result<Vec<StoredChunk>> {
+        self.queries
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let count = self.page_chunks.min(self.chunks - first);
         self.runtime
             .block_on(db::samples::chunk_range(
@@ -93,7 +118,9 @@ impl StoredStream {
 
     /// The times of the page of chunks from `first`, read from their headers, when
     /// every one of them has uniform time (`None`: read the page whole).
-    fn uniform_page_times(&self, first: i64) -> analysis::Result<Option<Vec<Vec<f64>>>> {
+    fn uniform_page_times(&self, first: i64) -> analysis::Result<Option<Vec<UniformTime>>> {
+        self.queries
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let count = self.page_chunks.min(self.chunks - first);
         let prefixes = self
             .runtime
@@ -114,8 +141,8 @@ impl StoredStream {
         }
         let mut times = Vec::with_capacity(prefixes.len());
         for (_, sample_count, prefix) in &prefixes {
-            match codec::uniform_times_of_prefix(prefix) {
-                Some(t_s) if t_s.len() as i64 == *sample_count => times.push(t_s),
+            match codec::uniform_time_of_prefix(prefix) {
+                Some(time) if time.samples as i64 == *sample_count => times.push(time),
                 _ => return Ok(None),
             }
         }
@@ -150,45 +177,53 @@ impl StoredStream {
         Ok(Decoded::All(block))
     }
 
-    /// Reads and decodes every chunk in order, sending each to `out`; stops when
-    /// `out` is closed. Returns the samples and the clipped samples per axis.
+    /// Reads and decodes every chunk in order, sending them to `out` in batches;
+    /// stops when `out` is closed. Returns the samples and the clipped samples per
+    /// axis. A pass over the times keeps the chunks (within the budget) and their
+    /// uniform times for the passes after it.
     fn produce(
         &mut self,
         columns: Columns,
-        out: &std::sync::mpsc::SyncSender<analysis::Result<Decoded>>,
+        out: &std::sync::mpsc::SyncSender<analysis::Result<Vec<Decoded>>>,
     ) -> analysis::Result<(usize, [usize; 3])> {
         let mut clipped = [0usize; 3];
         let mut samples = 0usize;
-        let send = |decoded: analysis::Result<Decoded>| out.send(decoded).is_ok();
-        if self.kept_complete {
-            let kept = self.kept.take().unwrap_or_default();
+        let mut batch = Batcher::new(out);
+        if let Some(kept) = self.kept.take() {
             for chunk in &kept {
                 samples += chunk.sample_count as usize;
-                if !send(self.decode(chunk, columns, &mut clipped)) {
+                if !batch.push(self.decode(chunk, columns, &mut clipped)) {
                     break;
                 }
             }
             self.kept = Some(kept);
+            batch.flush();
             return Ok((samples, clipped));
         }
-        let mut first = 0;
+        let times_pass = columns == Columns::Times;
+        // What this pass keeps: the chunks while within the budget, their uniform times.
+        let mut kept = times_pass.then(Vec::new);
         let mut kept_bytes = 0usize;
-        // Only a pass that read every page whole can have kept them all.
-        let mut read_whole = true;
+        let mut uniform = times_pass.then(Vec::new);
+        let mut first = 0;
         while first < self.chunks {
-            if columns == Columns::Times {
-                // Uniform times are in the chunks' headers: read those alone.
-                if let Some(times) = self.uniform_page_times(first)? {
-                    read_whole = false;
-                    first += times.len() as i64;
-                    for t_s in times {
-                        samples += t_s.len();
-                        if !send(Ok(Decoded::Times(t_s))) {
-                            return Ok((samples, clipped));
-                        }
+            // Past the budget, a pass over uniform times reads the chunks' headers alone.
+            if times_pass
+                && kept.is_none()
+                && uniform.is_some()
+                && let Some(times) = self.uniform_page_times(first)?
+            {
+                first += times.len() as i64;
+                for time in &times {
+                    samples += time.samples;
+                    let mut t_s = Vec::new();
+                    time.times_into(&mut t_s);
+                    if !batch.push(Ok(Decoded::Times(t_s))) {
+                        return Ok((samples, clipped));
                     }
-                    continue;
                 }
+                uniform.as_mut().expect("checked").extend(times);
+                continue;
             }
             let page = self.read_page(first)?;
             if page.is_empty() {
@@ -202,29 +237,72 @@ impl StoredStream {
             first += page.len() as i64;
             for chunk in &page {
                 samples += chunk.sample_count as usize;
-                if !send(self.decode(chunk, columns, &mut clipped)) {
+                if let Some(times) = &mut uniform {
+                    match codec::uniform_time_of_prefix(&chunk.payload) {
+                        Some(time) if time.samples as i64 == chunk.sample_count => times.push(time),
+                        _ => uniform = None,
+                    }
+                }
+                if !batch.push(self.decode(chunk, columns, &mut clipped)) {
                     return Ok((samples, clipped));
                 }
             }
-            // Kept for the next passes only when a pass over the times had to read
-            // the chunks whole (their times are not uniform): an analysis's pass
-            // over the values is its last.
-            if let Some(kept) = &mut self.kept
-                && columns == Columns::Times
-            {
+            if let Some(chunks) = &mut kept {
                 kept_bytes += page.iter().map(|c| c.payload.len()).sum::<usize>();
-                if kept_bytes <= self.kept_bytes {
-                    kept.extend(page);
-                } else {
-                    self.kept = None;
+                match kept_bytes <= self.kept_bytes {
+                    true => chunks.extend(page),
+                    false => kept = None,
                 }
             }
         }
-        self.kept_complete = read_whole && columns == Columns::Times && self.kept.is_some();
-        if !self.kept_complete {
-            self.kept = Some(Vec::new());
+        batch.flush();
+        if times_pass {
+            self.kept = kept;
+            self.uniform = uniform;
         }
         Ok((samples, clipped))
+    }
+}
+
+/// Decoded chunks gathered into batches of [`BATCH_CHUNKS`] for the analysis thread.
+struct Batcher<'a> {
+    out: &'a std::sync::mpsc::SyncSender<analysis::Result<Vec<Decoded>>>,
+    batch: Vec<Decoded>,
+    open: bool,
+}
+
+impl<'a> Batcher<'a> {
+    fn new(out: &'a std::sync::mpsc::SyncSender<analysis::Result<Vec<Decoded>>>) -> Self {
+        Self {
+            out,
+            batch: Vec::with_capacity(BATCH_CHUNKS),
+            open: true,
+        }
+    }
+
+    /// Adds a chunk (an error is sent at once); false once the analysis has stopped.
+    fn push(&mut self, decoded: analysis::Result<Decoded>) -> bool {
+        match decoded {
+            Ok(decoded) => {
+                self.batch.push(decoded);
+                if self.batch.len() == BATCH_CHUNKS {
+                    self.flush();
+                }
+            }
+            Err(e) => {
+                self.flush();
+                self.open = self.open && self.out.send(Err(e)).is_ok();
+            }
+        }
+        self.open
+    }
+
+    /// Sends what is gathered.
+    fn flush(&mut self) {
+        if self.open && !self.batch.is_empty() {
+            let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_CHUNKS));
+            self.open = self.out.send(Ok(batch)).is_ok();
+        }
     }
 }
 
@@ -233,9 +311,6 @@ enum Decoded {
     Times(Vec<f64>),
     All(crate::store::SampleBlock),
 }
-
-/// Decoded chunks a pass reads ahead of the analysis (on a thread of its own).
-const DECODED_AHEAD: usize = 4;
 
 impl Replay for StoredStream {
     fn len(&self) -> usize {
@@ -247,24 +322,40 @@ impl Replay for StoredStream {
         columns: Columns,
         visit: &mut dyn FnMut(Piece<'_>) -> analysis::Result<()>,
     ) -> analysis::Result<()> {
+        if columns == Columns::Times
+            && let Some(uniform) = &self.uniform
+        {
+            // The times of every chunk are known: nothing to read.
+            let mut t_s = Vec::new();
+            for time in uniform {
+                time.times_into(&mut t_s);
+                visit(Piece {
+                    t_s: &t_s,
+                    axes: [&[], &[], &[]],
+                })?;
+            }
+            return Ok(());
+        }
         // Chunks are read and decoded on a second thread while the analysis
         // consumes the previous ones.
-        let (tx, rx) = std::sync::mpsc::sync_channel(DECODED_AHEAD);
+        let (tx, rx) = std::sync::mpsc::sync_channel(BATCHES_AHEAD);
         let (visited, produced) = std::thread::scope(|scope| {
             let producer = scope.spawn(|| {
                 let result = self.produce(columns, &tx);
                 drop(tx);
                 result
             });
-            let visited = rx.iter().try_for_each(|decoded| match decoded? {
-                Decoded::Times(t_s) => visit(Piece {
-                    t_s: &t_s,
-                    axes: [&[], &[], &[]],
-                }),
-                Decoded::All(block) => visit(Piece {
-                    t_s: &block.t_s,
-                    axes: block.axes(),
-                }),
+            let visited = rx.iter().try_for_each(|batch| {
+                batch?.iter().try_for_each(|decoded| match decoded {
+                    Decoded::Times(t_s) => visit(Piece {
+                        t_s,
+                        axes: [&[], &[], &[]],
+                    }),
+                    Decoded::All(block) => visit(Piece {
+                        t_s: &block.t_s,
+                        axes: block.axes(),
+                    }),
+                })
             });
             // Stops the producer if the analysis stopped first.
             drop(rx);
@@ -299,12 +390,13 @@ mod tests {
     use crate::store::SampleBlock;
     use analysis::exposure::ExposureKind;
 
-    /// A 400 Hz capture of 60 000 samples (15 chunks) with two stalls (stored
-    /// streams never go back in time: a reset is stored as a pause).
-    fn damaged() -> SampleBlock {
+    /// A 400 Hz capture of 60 000 samples (15 chunks), with two stalls when
+    /// `stalled` (stored streams never go back in time: a reset is stored as a pause).
+    fn capture(stalled: bool) -> SampleBlock {
         let mut block = SampleBlock::with_capacity(60_000);
         for i in 0..60_000 {
             let t = match i {
+                _ if !stalled => i as f64 / 400.0,
                 0..20_000 => i as f64 / 400.0,
                 20_000..40_000 => 53.0 + i as f64 / 400.0,
                 _ => 200.0 + i as f64 / 400.0,
@@ -339,10 +431,19 @@ mod tests {
             calibration: None,
         };
         let stream = db::streams::create(&db, session, &fields).await.unwrap();
-        let block = damaged();
+        let block = capture(true);
         crate::samples::append(&db, stream.id, &block, 0.01)
             .await
             .unwrap();
+        let fields = db::streams::StreamFields {
+            placement: "wrist".into(),
+            ..fields
+        };
+        let clean = db::streams::create(&db, session, &fields).await.unwrap();
+        crate::samples::append(&db, clean.id, &capture(false), 0.01)
+            .await
+            .unwrap();
+        let (clean_content, _) = db::streams::content(&db, clean.id).await.unwrap();
         let (content, _) = db::streams::content(&db, stream.id).await.unwrap();
         assert!(content.chunks() >= 10, "{} chunks", content.chunks());
         // The whole stream as the store gives it back (times within 0.5 µs of the input).
@@ -354,28 +455,41 @@ mod tests {
         let (whole, kept, reread) = tokio::task::spawn_blocking(move || {
             let choices = ExposureChoices::default();
             let kind = ExposureKind::HandArm;
-            let stored = || {
-                StoredStream::new(
-                    db.clone(),
-                    runtime.clone(),
-                    stream.id,
-                    content.chunks(),
-                    60_000,
-                    None,
-                    None,
-                )
+            let stored_stream = |id, chunks| {
+                StoredStream::new(db.clone(), runtime.clone(), id, chunks, 60_000, None, None)
             };
+            let stored = || stored_stream(stream.id, content.chunks());
             let m = Measurement::new(block, None, Some(400.0), None).unwrap();
             let whole = exposure(&m, kind, 8.0, choices).unwrap();
             let mut kept = stored();
             let from_kept = exposure_replay(&mut kept, 400.0, kind, 8.0, choices).unwrap();
-            assert!(
-                kept.kept_complete,
+            let pages = (content.chunks() as usize).div_ceil(PAGE_CHUNKS as usize);
+            assert_eq!(
+                kept.queries(),
+                pages,
                 "a small stream is read from the database once"
             );
             let mut paged = stored().with_limits(3, 0);
             let from_pages = exposure_replay(&mut paged, 400.0, kind, 8.0, choices).unwrap();
-            assert!(!paged.kept_complete);
+            assert!(paged.kept.is_none() && paged.uniform.is_none());
+            // Uniform times: past the budget, the database is read once for the times
+            // (the later passes over them read nothing) and once for the values.
+            let chunks = clean_content.chunks();
+            let mut kept_clean = stored_stream(clean.id, chunks);
+            let from_kept_clean =
+                exposure_replay(&mut kept_clean, 400.0, kind, 8.0, choices).unwrap();
+            assert_eq!(
+                kept_clean.queries(),
+                (chunks as usize).div_ceil(PAGE_CHUNKS as usize)
+            );
+            let mut headers = stored_stream(clean.id, chunks).with_limits(3, 0);
+            let from_headers = exposure_replay(&mut headers, 400.0, kind, 8.0, choices).unwrap();
+            assert!(headers.kept.is_none() && headers.uniform.is_some());
+            assert_eq!(headers.queries(), 2 * (chunks as usize).div_ceil(3));
+            assert_eq!(
+                serde_json::to_value(&from_kept_clean).unwrap(),
+                serde_json::to_value(&from_headers).unwrap()
+            );
             (whole, from_kept, from_pages)
         })
         .await

@@ -526,6 +526,23 @@ fn compress(payload: &[u8]) -> std::io::Result<Vec<u8>> {
     })
 }
 
+/// zstd decompression of at most `capacity` bytes, in a context made once per thread
+/// (making one costs about as much as decompressing a 1000-sample chunk).
+fn decompress(compressed: &[u8], capacity: usize) -> std::io::Result<Vec<u8>> {
+    thread_local! {
+        static DECOMPRESSOR: std::cell::RefCell<Option<zstd::bulk::Decompressor<'static>>> =
+            const { std::cell::RefCell::new(None) };
+    }
+    DECOMPRESSOR.with(|cell| {
+        let mut cell = cell.borrow_mut();
+        let decompressor = match &mut *cell {
+            Some(decompressor) => decompressor,
+            None => cell.insert(zstd::bulk::Decompressor::new()?),
+        };
+        decompressor.decompress(compressed, capacity)
+    })
+}
+
 /// Reads and checks the header and checksum of a chunk without decompressing it.
 ///
 /// # Errors
@@ -545,7 +562,7 @@ pub fn decode_chunk(bytes: &[u8]) -> Result<SampleBlock, CodecError> {
     let (header, layout, compressed) = parse_header(bytes)?;
     let n = header.samples;
     let payload_len = read_u32(bytes, layout.payload_len) as usize;
-    let payload = zstd::bulk::decompress(compressed, payload_len)
+    let payload = decompress(compressed, payload_len)
         .map_err(|e| CodecError::corrupt(format!("zstd: {e}")))?;
     if payload.len() != payload_len {
         return Err(CodecError::corrupt(format!(
@@ -602,11 +619,29 @@ pub fn decode_times(bytes: &[u8]) -> Result<Vec<f64>, CodecError> {
 /// (`db::samples::chunk_prefixes` reads this many).
 pub const HEADER_PREFIX_LEN: usize = 48;
 
-/// The times of a chunk from the first [`HEADER_PREFIX_LEN`] bytes alone, when its
-/// time is uniform (`None` otherwise, or for a prefix that is no valid header): what
-/// a pass over a stream's times reads instead of whole chunks. The checksum covers
-/// the whole chunk and is not checked here; every pass that reads the values does.
-pub fn uniform_times_of_prefix(prefix: &[u8]) -> Option<Vec<f64>> {
+/// The time of a chunk whose samples are evenly spaced, as its header holds it:
+/// `t_i = t0_s + i·dt_s` for `i < samples`, exactly as [`decode_chunk`] computes them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UniformTime {
+    pub t0_s: f64,
+    pub dt_s: f64,
+    pub samples: usize,
+}
+
+impl UniformTime {
+    /// The chunk's times, into `t_s` (cleared first).
+    pub fn times_into(&self, t_s: &mut Vec<f64>) {
+        t_s.clear();
+        t_s.extend((0..self.samples).map(|i| time::uniform_time(self.t0_s, self.dt_s, i)));
+    }
+}
+
+/// The time of a chunk from the first [`HEADER_PREFIX_LEN`] bytes alone (or more:
+/// the whole chunk), when it is uniform (`None` otherwise, or for a prefix that is
+/// no valid header): what a pass over a stream's times reads instead of decoding
+/// whole chunks. The checksum covers the whole chunk and is not checked here;
+/// every pass that reads the values does.
+pub fn uniform_time_of_prefix(prefix: &[u8]) -> Option<UniformTime> {
     if prefix.len() < Layout::V1.header_len || prefix[0..4] != MAGIC {
         return None;
     }
@@ -623,7 +658,11 @@ pub fn uniform_times_of_prefix(prefix: &[u8]) -> Option<Vec<f64>> {
         } else {
             dt_s.is_finite() && dt_s > 0.0 && (t0_s + (samples - 1) as f64 * dt_s).is_finite()
         };
-    valid.then(|| time::uniform_times(t0_s, dt_s, samples))
+    valid.then_some(UniformTime {
+        t0_s,
+        dt_s,
+        samples,
+    })
 }
 
 /// Splits a block into consecutive chunks of `samples_per_chunk` samples (the

@@ -758,16 +758,28 @@ fn pandas_printed_values_on_the_parsers_finest_grid_round_trip() {
     }
 }
 
+/// The times a chunk's header gives, when they are uniform.
+fn uniform_times(prefix: &[u8]) -> Option<Vec<f64>> {
+    let time = uniform_time_of_prefix(prefix)?;
+    let mut t_s = vec![f64::NAN; 3];
+    time.times_into(&mut t_s);
+    Some(t_s)
+}
+
 #[test]
 fn uniform_times_read_from_the_header_are_the_decoded_times() {
     let block = uniform_block(4096, 3200.0, |i| [i as i64, 0, 1]);
     let bytes = encode_chunk(&block, LSB_M_S2).unwrap();
-    let from_header = uniform_times_of_prefix(&bytes[..HEADER_PREFIX_LEN]).unwrap();
+    let from_header = uniform_times(&bytes[..HEADER_PREFIX_LEN]).unwrap();
+    assert_eq!(
+        uniform_time_of_prefix(&bytes),
+        uniform_time_of_prefix(&bytes[..HEADER_PREFIX_LEN])
+    );
     assert_eq!(from_header, decode_chunk(&bytes).unwrap().t_s);
     assert_eq!(decode_times(&bytes).unwrap(), from_header);
     // Version 1 chunks, whose header is shorter.
     for (_, _, v1) in golden_v1_blocks() {
-        if let Some(t) = uniform_times_of_prefix(&v1[..HEADER_PREFIX_LEN.min(v1.len())]) {
+        if let Some(t) = uniform_times(&v1[..HEADER_PREFIX_LEN.min(v1.len())]) {
             assert_eq!(t, decode_chunk(v1).unwrap().t_s);
         }
     }
@@ -775,12 +787,12 @@ fn uniform_times_read_from_the_header_are_the_decoded_times() {
     let mut jittered = uniform_block(100, 400.0, |i| [i as i64, 0, 0]);
     jittered.t_s[50] += 0.7e-3;
     let bytes = encode_chunk(&jittered, LSB_M_S2).unwrap();
-    assert!(uniform_times_of_prefix(&bytes[..HEADER_PREFIX_LEN]).is_none());
+    assert!(uniform_times(&bytes[..HEADER_PREFIX_LEN]).is_none());
     assert_eq!(
         decode_times(&bytes).unwrap(),
         decode_chunk(&bytes).unwrap().t_s
     );
     let mut damaged = encode_chunk(&block, LSB_M_S2).unwrap();
     damaged[0] ^= 1;
-    assert!(uniform_times_of_prefix(&damaged[..HEADER_PREFIX_LEN]).is_none());
+    assert!(uniform_times(&damaged[..HEADER_PREFIX_LEN]).is_none());
 }

@@ -50,7 +50,7 @@ pub(super) fn uniform_times(t0_s: f64, dt_s: f64, n: usize) -> Vec<f64> {
     (0..n).map(|i| uniform_time(t0_s, dt_s, i)).collect()
 }
 
-fn uniform_time(t0_s: f64, dt_s: f64, i: usize) -> f64 {
+pub(super) fn uniform_time(t0_s: f64, dt_s: f64, i: usize) -> f64 {
     t0_s + i as f64 * dt_s
 }
 
