@@ -332,14 +332,15 @@ pub(super) fn read_exact(reader: &mut VarintReader<'_>, n: usize) -> Result<Vec<
             *b |= u64::from(byte) << (56 - 8 * k);
         }
     }
-    bits.into_iter()
-        .map(|b| {
-            let v = f64::from_bits(b);
-            v.is_finite()
-                .then_some(v)
-                .ok_or_else(|| CodecError::corrupt("exact value is not finite"))
-        })
-        .collect()
+    // Checked in one branch-free pass, then reinterpreted in place.
+    const EXPONENT: u64 = 0x7FF0_0000_0000_0000;
+    if bits
+        .iter()
+        .fold(false, |bad, &b| bad | (b & EXPONENT == EXPONENT))
+    {
+        return Err(CodecError::corrupt("exact value is not finite"));
+    }
+    Ok(bits.into_iter().map(f64::from_bits).collect())
 }
 
 /// Reads one column of `n` values stored as `encoding`.
