@@ -190,16 +190,23 @@ pub(crate) fn parse_plain(text: &[u8], decimal: DecimalSeparator) -> Option<(Pla
         }
         end = i;
     }
-    // Zeros before the first non-zero digit of integer ++ fraction.
-    let digit = |k: usize| match k < integer_len {
-        true => text[start + k],
-        false => text[start + k + 1],
+    // Digits from the first non-zero one of integer ++ fraction: those of the
+    // mantissa while it cannot have wrapped, else counted past the leading zeros.
+    let mantissa_digits = match (total <= 19, mantissa) {
+        (true, 0) => 0,
+        (true, m) => m.ilog10() as usize + 1,
+        (false, _) => {
+            let digit = |k: usize| match k < integer_len {
+                true => text[start + k],
+                false => text[start + k + 1],
+            };
+            let mut leading = 0;
+            while leading < total && digit(leading) == b'0' {
+                leading += 1;
+            }
+            total - leading
+        }
     };
-    let mut leading = 0;
-    while leading < total && digit(leading) == b'0' {
-        leading += 1;
-    }
-    let mantissa_digits = total - leading;
     if mantissa_digits > 19 {
         return None;
     }
