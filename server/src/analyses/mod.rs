@@ -184,15 +184,25 @@ pub fn exposure_replay(
     exposure_hours: f64,
     choices: ExposureChoices,
 ) -> Result<ExposureAssessment, PlanError> {
+    let started = std::time::Instant::now();
     let plan = plan_of(source, nominal_hz)?;
+    let planned = started.elapsed();
     let options = AssessOptions {
         running_rms: choices.running_rms,
         exclude_start_s: choices.exclude_start_s,
         software_version: SOFTWARE_VERSION.into(),
         ..Default::default()
     };
-    analysis::exposure::assess_replay(&plan, source, kind, exposure_hours, &options)
-        .map_err(PlanError::Analysis)
+    let assessment =
+        analysis::exposure::assess_replay(&plan, source, kind, exposure_hours, &options)
+            .map_err(PlanError::Analysis)?;
+    tracing::debug!(
+        samples = assessment.samples,
+        plan_ms = planned.as_secs_f64() * 1e3,
+        assess_ms = (started.elapsed() - planned).as_secs_f64() * 1e3,
+        "exposure computed"
+    );
+    Ok(assessment)
 }
 
 /// The segments of a record read piece by piece; one of fewer than two samples is
