@@ -24,13 +24,14 @@ use crate::store::codec::{self, UniformTime};
 /// Chunks read from the database per query.
 const PAGE_CHUNKS: i64 = 64;
 /// Compressed chunks kept in memory between the passes of one analysis, bytes: a
-/// stream this small is read from the database once, a longer one once by the
-/// passes over the times (whole, or its headers alone) and once by the pass over
-/// the values.
-const KEPT_BYTES: usize = 32 << 20;
-/// Decoded chunks handed from the decoding thread to the analysis at a time: one
-/// hand-over (a wake-up of the other thread) per batch, not per chunk.
-const BATCH_CHUNKS: usize = 16;
+/// stream this small (an hour of ADXL345 counts at 1 kHz is 12 MB) is read from the
+/// database once, a longer one once by the passes over the times (whole, or its
+/// headers alone) and once by the pass over the values.
+const KEPT_BYTES: usize = 16 << 20;
+/// Decoded samples handed from the decoding thread to the analysis at a time (at
+/// least one chunk): one hand-over (a wake-up of the other thread) per batch, not
+/// per chunk of a WebSocket stream's few hundred samples; about 1 MB decoded.
+const BATCH_SAMPLES: usize = 1 << 15;
 /// Batches the decoding thread reads ahead of the analysis.
 const BATCHES_AHEAD: usize = 2;
 
@@ -149,6 +150,27 @@ impl StoredStream {
         Ok(Some(times))
     }
 
+    /// Whether the chunks, compressed, fit in the bytes kept between passes.
+    fn fits_kept_budget(&self) -> analysis::Result<bool> {
+        if self.kept_bytes == 0 {
+            return Ok(false);
+        }
+        self.queries
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let bytes = self
+            .runtime
+            .block_on(db::samples::chunk_bytes(
+                &self.db,
+                self.stream_id,
+                0,
+                self.chunks,
+            ))
+            .map_err(|e| analysis::Error::Source {
+                reason: format!("sizing the chunks of stream {}: {e}", self.stream_id),
+            })?;
+        Ok(usize::try_from(bytes).is_ok_and(|bytes| bytes <= self.kept_bytes))
+    }
+
     /// Decodes `chunk` (the times alone in a [`Columns::Times`] pass), counts its
     /// clipped samples and calibrates it.
     fn decode(
@@ -201,8 +223,8 @@ impl StoredStream {
             return Ok((samples, clipped));
         }
         let times_pass = columns == Columns::Times;
-        // What this pass keeps: the chunks while within the budget, their uniform times.
-        let mut kept = times_pass.then(Vec::new);
+        // What this pass keeps: the chunks if they fit the budget, their uniform times.
+        let mut kept = (times_pass && self.fits_kept_budget()?).then(Vec::new);
         let mut kept_bytes = 0usize;
         let mut uniform = times_pass.then(Vec::new);
         let mut first = 0;
@@ -248,6 +270,7 @@ impl StoredStream {
                 }
             }
             if let Some(chunks) = &mut kept {
+                // Sized before the pass; a stream that grew meanwhile is cut at its identity.
                 kept_bytes += page.iter().map(|c| c.payload.len()).sum::<usize>();
                 match kept_bytes <= self.kept_bytes {
                     true => chunks.extend(page),
@@ -264,10 +287,12 @@ impl StoredStream {
     }
 }
 
-/// Decoded chunks gathered into batches of [`BATCH_CHUNKS`] for the analysis thread.
+/// Decoded chunks gathered into batches of about [`BATCH_SAMPLES`] for the analysis
+/// thread.
 struct Batcher<'a> {
     out: &'a std::sync::mpsc::SyncSender<analysis::Result<Vec<Decoded>>>,
     batch: Vec<Decoded>,
+    samples: usize,
     open: bool,
 }
 
@@ -275,7 +300,8 @@ impl<'a> Batcher<'a> {
     fn new(out: &'a std::sync::mpsc::SyncSender<analysis::Result<Vec<Decoded>>>) -> Self {
         Self {
             out,
-            batch: Vec::with_capacity(BATCH_CHUNKS),
+            batch: Vec::new(),
+            samples: 0,
             open: true,
         }
     }
@@ -284,8 +310,9 @@ impl<'a> Batcher<'a> {
     fn push(&mut self, decoded: analysis::Result<Decoded>) -> bool {
         match decoded {
             Ok(decoded) => {
+                self.samples += decoded.len();
                 self.batch.push(decoded);
-                if self.batch.len() == BATCH_CHUNKS {
+                if self.samples >= BATCH_SAMPLES {
                     self.flush();
                 }
             }
@@ -300,8 +327,8 @@ impl<'a> Batcher<'a> {
     /// Sends what is gathered.
     fn flush(&mut self) {
         if self.open && !self.batch.is_empty() {
-            let batch = std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH_CHUNKS));
-            self.open = self.out.send(Ok(batch)).is_ok();
+            self.samples = 0;
+            self.open = self.out.send(Ok(std::mem::take(&mut self.batch))).is_ok();
         }
     }
 }
@@ -310,6 +337,16 @@ impl<'a> Batcher<'a> {
 enum Decoded {
     Times(Vec<f64>),
     All(crate::store::SampleBlock),
+}
+
+impl Decoded {
+    /// Samples in the chunk.
+    fn len(&self) -> usize {
+        match self {
+            Decoded::Times(t_s) => t_s.len(),
+            Decoded::All(block) => block.len(),
+        }
+    }
 }
 
 impl Replay for StoredStream {
@@ -466,8 +503,8 @@ mod tests {
             let pages = (content.chunks() as usize).div_ceil(PAGE_CHUNKS as usize);
             assert_eq!(
                 kept.queries(),
-                pages,
-                "a small stream is read from the database once"
+                1 + pages,
+                "a small stream is sized, then read from the database once"
             );
             let mut paged = stored().with_limits(3, 0);
             let from_pages = exposure_replay(&mut paged, 400.0, kind, 8.0, choices).unwrap();
@@ -480,7 +517,7 @@ mod tests {
                 exposure_replay(&mut kept_clean, 400.0, kind, 8.0, choices).unwrap();
             assert_eq!(
                 kept_clean.queries(),
-                (chunks as usize).div_ceil(PAGE_CHUNKS as usize)
+                1 + (chunks as usize).div_ceil(PAGE_CHUNKS as usize)
             );
             let mut headers = stored_stream(clean.id, chunks).with_limits(3, 0);
             let from_headers = exposure_replay(&mut headers, 400.0, kind, 8.0, choices).unwrap();
@@ -488,6 +525,15 @@ mod tests {
             assert_eq!(headers.queries(), 2 * (chunks as usize).div_ceil(3));
             assert_eq!(
                 serde_json::to_value(&from_kept_clean).unwrap(),
+                serde_json::to_value(&from_headers).unwrap()
+            );
+            // A stream larger than the budget is sized first and never gathered.
+            let mut sized = stored_stream(clean.id, chunks).with_limits(3, 1000);
+            let from_sized = exposure_replay(&mut sized, 400.0, kind, 8.0, choices).unwrap();
+            assert!(sized.kept.is_none() && sized.uniform.is_some());
+            assert_eq!(sized.queries(), 1 + 2 * (chunks as usize).div_ceil(3));
+            assert_eq!(
+                serde_json::to_value(&from_sized).unwrap(),
                 serde_json::to_value(&from_headers).unwrap()
             );
             (whole, from_kept, from_pages)

@@ -207,6 +207,25 @@ pub async fn chunk_range(
     .await)
 }
 
+/// The compressed bytes of chunks `first..first + count` of a stream (`length` reads
+/// no blob: SQLite has it in the record header, PostgreSQL in the TOAST pointer).
+pub async fn chunk_bytes(
+    db: &Db,
+    stream_id: i64,
+    first: i64,
+    count: i64,
+) -> Result<i64, sqlx::Error> {
+    on_pool!(db, pool => sqlx::query_scalar::<_, i64>(
+        "select cast(coalesce(sum(length(payload)), 0) as bigint) from sample_chunks \
+         where stream_id = $1 and seq >= $2 and seq < $3",
+    )
+    .bind(stream_id)
+    .bind(first)
+    .bind(first + count)
+    .fetch_one(pool)
+    .await)
+}
+
 /// The first 48 bytes of chunks `first..first + count` of a stream (their headers:
 /// [`crate::store::codec::HEADER_PREFIX_LEN`]), in order, with their positions and
 /// sample counts.
