@@ -848,7 +848,7 @@ impl Assigner {
 /// makes on a baseline x86-64: the integer part by truncation, exact below 2^52.
 fn round_half_away(x: f64) -> f64 {
     const EXACT: f64 = (1u64 << 52) as f64;
-    if !(x.abs() < EXACT) {
+    if x.is_nan() || x.abs() >= EXACT {
         return x;
     }
     let whole = x as i64 as f64;
