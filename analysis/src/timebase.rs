@@ -808,7 +808,7 @@ impl Assigner {
             true => line.line(),
             false => None,
         };
-        let (a, b) = fitted.unwrap_or(((line.st - self.t0 * line.sk) / line.n, self.t0));
+        let (a, b) = fitted.unwrap_or_else(|| ((line.st - self.t0 * line.sk) / line.n, self.t0));
         let offset = ti - self.first_stamp_s;
         let predicted = round_half_away((offset - a) / b);
         // Nearly every stamp is the next index. Taken from `k`, not from the quotient,

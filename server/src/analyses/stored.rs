@@ -101,42 +101,38 @@ impl StoredStream {
         self.queries.load(std::sync::atomic::Ordering::Relaxed)
     }
 
-    fn read_page(&self, first: i64) -> analysis::Result<Vec<StoredChunk>> {
+    /// Runs one query on the database, blocking this thread, and counts it; an error
+    /// is the source's, naming `what` was read.
+    fn query<T>(
+        &self,
+        what: impl FnOnce() -> String,
+        query: impl std::future::Future<Output = Result<T, sqlx::Error>>,
+    ) -> analysis::Result<T> {
         self.queries
             .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let count = self.page_chunks.min(self.chunks - first);
         self.runtime
-            .block_on(db::samples::chunk_range(
-                &self.db,
-                self.stream_id,
-                first,
-                count,
-            ))
+            .block_on(query)
             .map_err(|e| analysis::Error::Source {
-                reason: format!("reading chunks {first}.. of stream {}: {e}", self.stream_id),
+                reason: format!("{} of stream {}: {e}", what(), self.stream_id),
             })
+    }
+
+    fn read_page(&self, first: i64) -> analysis::Result<Vec<StoredChunk>> {
+        let count = self.page_chunks.min(self.chunks - first);
+        self.query(
+            || format!("reading chunks {first}.."),
+            db::samples::chunk_range(&self.db, self.stream_id, first, count),
+        )
     }
 
     /// The times of the page of chunks from `first`, read from their headers, when
     /// every one of them has uniform time (`None`: read the page whole).
     fn uniform_page_times(&self, first: i64) -> analysis::Result<Option<Vec<UniformTime>>> {
-        self.queries
-            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let count = self.page_chunks.min(self.chunks - first);
-        let prefixes = self
-            .runtime
-            .block_on(db::samples::chunk_prefixes(
-                &self.db,
-                self.stream_id,
-                first,
-                count,
-            ))
-            .map_err(|e| analysis::Error::Source {
-                reason: format!(
-                    "reading chunk headers {first}.. of stream {}: {e}",
-                    self.stream_id
-                ),
-            })?;
+        let prefixes = self.query(
+            || format!("reading chunk headers {first}.."),
+            db::samples::chunk_prefixes(&self.db, self.stream_id, first, count),
+        )?;
         if prefixes.is_empty() {
             return Ok(None);
         }
@@ -155,19 +151,10 @@ impl StoredStream {
         if self.kept_bytes == 0 {
             return Ok(false);
         }
-        self.queries
-            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let bytes = self
-            .runtime
-            .block_on(db::samples::chunk_bytes(
-                &self.db,
-                self.stream_id,
-                0,
-                self.chunks,
-            ))
-            .map_err(|e| analysis::Error::Source {
-                reason: format!("sizing the chunks of stream {}: {e}", self.stream_id),
-            })?;
+        let bytes = self.query(
+            || "sizing the chunks".to_string(),
+            db::samples::chunk_bytes(&self.db, self.stream_id, 0, self.chunks),
+        )?;
         Ok(usize::try_from(bytes).is_ok_and(|bytes| bytes <= self.kept_bytes))
     }
 
