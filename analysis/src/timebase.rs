@@ -326,6 +326,21 @@ fn each_time(
     expected: Option<usize>,
     mut visit: impl FnMut(usize, f64) -> Result<()>,
 ) -> Result<usize> {
+    each_run(source, expected, |first, t_s| {
+        for (j, &t) in t_s.iter().enumerate() {
+            visit(first + j, t)?;
+        }
+        Ok(())
+    })
+}
+
+/// [`each_time`] a piece at a time: `visit(i, times)` with `times` the record's
+/// times from index `i`, so a pass can keep its sums in locals over a run of them.
+fn each_run(
+    source: &mut dyn Replay,
+    expected: Option<usize>,
+    mut visit: impl FnMut(usize, &[f64]) -> Result<()>,
+) -> Result<usize> {
     let mut i = 0;
     let changed = || Error::Source {
         reason: "the record changed between the passes over its times".into(),
@@ -337,16 +352,36 @@ fn each_time(
         if expected.is_some_and(|n| i + piece.t_s.len() > n) {
             return Err(changed());
         }
-        for &t in piece.t_s {
-            visit(i, t)?;
-            i += 1;
-        }
+        visit(i, piece.t_s)?;
+        i += piece.t_s.len();
         Ok(())
     })?;
     if expected.is_some_and(|n| i != n) {
         return Err(changed());
     }
     Ok(i)
+}
+
+/// Calls `visit(span, index, times)` for each part of the run `t_s` (record index
+/// `first` on) inside one span of `ends` (each span's end index, increasing;
+/// `current`, the span of the run's first sample, is advanced through them).
+fn each_span(
+    current: &mut usize,
+    ends: &[usize],
+    first: usize,
+    t_s: &[f64],
+    mut visit: impl FnMut(usize, usize, &[f64]) -> Result<()>,
+) -> Result<()> {
+    let mut at = 0;
+    while at < t_s.len() {
+        while first + at >= ends[*current] {
+            *current += 1;
+        }
+        let to = t_s.len().min(ends[*current] - first);
+        visit(*current, first + at, &t_s[at..to])?;
+        at = to;
+    }
+    Ok(())
 }
 
 /// A reset-free stretch of the record and the median of its positive intervals.
@@ -557,47 +592,65 @@ fn pause_segments(source: &mut dyn Replay, stretches: &[Stretch]) -> Result<Vec<
     let mut stretch = 0;
     let mut previous = f64::NAN;
     let n = stretches.last().map_or(0, |s| s.range.end);
-    each_time(source, Some(n), |i, t| {
-        while i >= stretches[stretch].range.end {
-            stretch += 1;
+    let open = |segments: &mut Vec<SegmentStats>, i: usize, t: f64, cause| {
+        if let Some(last) = segments.last_mut() {
+            last.segment.end_index = i;
         }
-        let s = &stretches[stretch];
-        let new_segment = if i == s.range.start {
-            Some(s.cause)
-        } else {
-            s.median
-                .filter(|m| t - previous > PAUSE_FACTOR * m)
-                .map(|_| SegmentCause::Pause)
-        };
-        match new_segment {
-            Some(cause) => {
-                if let Some(last) = segments.last_mut() {
-                    last.segment.end_index = i;
-                }
-                let mut segment = TimeSegment::consecutive(i..i + 1, t, f64::NAN, cause);
-                segment.first_stamp_s = t;
-                segment.stamp_resolution_s = f64::INFINITY;
-                segments.push(SegmentStats {
-                    segment,
-                    last_stamp_s: t,
-                    non_increasing: 0,
-                    assigned: false,
-                    line: None,
-                });
+        let mut segment = TimeSegment::consecutive(i..i + 1, t, f64::NAN, cause);
+        segment.first_stamp_s = t;
+        segment.stamp_resolution_s = f64::INFINITY;
+        segments.push(SegmentStats {
+            segment,
+            last_stamp_s: t,
+            non_increasing: 0,
+            assigned: false,
+            line: None,
+        });
+    };
+    let ends: Vec<usize> = stretches.iter().map(|s| s.range.end).collect();
+    each_run(source, Some(n), |first, t_s| {
+        each_span(&mut stretch, &ends, first, t_s, |s, i, mut run| {
+            let s = &stretches[s];
+            if i == s.range.start {
+                open(&mut segments, i, run[0], s.cause);
+                previous = run[0];
+                run = &run[1..];
             }
-            None => {
+            let pause = s.median.map_or(f64::INFINITY, |m| PAUSE_FACTOR * m);
+            let mut start = 0;
+            while start < run.len() {
                 let last = segments.last_mut().expect("a segment starts at sample 0");
-                let d = t - previous;
-                if d > 0.0 {
-                    last.segment.stamp_resolution_s = last.segment.stamp_resolution_s.min(d);
-                } else {
-                    last.non_increasing += 1;
+                let (mut resolution, mut non_increasing) =
+                    (last.segment.stamp_resolution_s, last.non_increasing);
+                let mut t_prev = previous;
+                let mut j = start;
+                while j < run.len() {
+                    let d = run[j] - t_prev;
+                    if d > pause {
+                        break;
+                    }
+                    if d > 0.0 {
+                        resolution = resolution.min(d);
+                    } else {
+                        non_increasing += 1;
+                    }
+                    t_prev = run[j];
+                    j += 1;
                 }
-                last.last_stamp_s = t;
+                last.segment.stamp_resolution_s = resolution;
+                last.non_increasing = non_increasing;
+                last.last_stamp_s = t_prev;
+                previous = t_prev;
+                if j < run.len() {
+                    let at = i + (i == s.range.start) as usize + j;
+                    open(&mut segments, at, run[j], SegmentCause::Pause);
+                    previous = run[j];
+                    j += 1;
+                }
+                start = j;
             }
-        }
-        previous = t;
-        Ok(())
+            Ok(())
+        })
     })?;
     if let Some(last) = segments.last_mut() {
         last.segment.end_index = n;
@@ -624,9 +677,13 @@ fn fittable(stats: &SegmentStats) -> bool {
 /// Pass 3: each fittable segment's grid indices (unless its stamps are coarse)
 /// and least-squares line.
 fn fit_lines(source: &mut dyn Replay, segments: &mut [SegmentStats]) -> Result<()> {
+    #[derive(Clone, Copy)]
     struct Fitting {
         assigner: Option<Assigner>,
+        /// The line of the samples taken as consecutive; while the assigner has given
+        /// every sample its position (`tracking`), that is the assigner's own line.
         consecutive: LineFit,
+        tracking: bool,
         position: usize,
     }
     let mut current = 0;
@@ -652,34 +709,61 @@ fn fit_lines(source: &mut dyn Replay, segments: &mut [SegmentStats]) -> Result<(
         stats.line = line.line().filter(|(_, b)| *b > 0.0);
     };
     let n = segments.last().map_or(0, |s| s.segment.end_index);
-    each_time(source, Some(n), |i, t| {
-        while i >= segments[current].segment.end_index {
-            if let Some(f) = fitting.take() {
-                finish(&mut segments[current], f);
+    let mut fitted = 0;
+    let ends: Vec<usize> = segments.iter().map(|s| s.segment.end_index).collect();
+    each_run(source, Some(n), |first, t_s| {
+        each_span(&mut current, &ends, first, t_s, |s, _, run| {
+            while fitted < s {
+                if let Some(f) = fitting.take() {
+                    finish(&mut segments[fitted], f);
+                }
+                fitted += 1;
             }
-            current += 1;
-        }
-        let stats = &segments[current];
-        if !fittable(stats) {
-            return Ok(());
-        }
-        let seg = &stats.segment;
-        let f = fitting.get_or_insert_with(|| {
-            let n = seg.input_len();
-            let coarse = stats.non_increasing as f64 > COARSE_ZERO_FRACTION * (n - 1) as f64;
-            Fitting {
-                assigner: (!coarse).then(|| Assigner::new(seg.first_stamp_s, seg.assignment_t0_s)),
-                consecutive: LineFit::default(),
-                position: 0,
+            let stats = &segments[s];
+            if !fittable(stats) {
+                return Ok(());
             }
-        });
-        if let Some(a) = &mut f.assigner {
-            a.next(t);
-        }
-        f.consecutive.push(f.position as f64, t - seg.first_stamp_s);
-        f.position += 1;
-        Ok(())
+            let seg = &stats.segment;
+            // The run is fitted in a local copy, its sums kept in registers.
+            let mut f = fitting.unwrap_or_else(|| {
+                let n = seg.input_len();
+                let coarse = stats.non_increasing as f64 > COARSE_ZERO_FRACTION * (n - 1) as f64;
+                Fitting {
+                    assigner: (!coarse)
+                        .then(|| Assigner::new(seg.first_stamp_s, seg.assignment_t0_s)),
+                    consecutive: LineFit::default(),
+                    tracking: !coarse,
+                    position: 0,
+                }
+            });
+            let first_stamp_s = seg.first_stamp_s;
+            for &t in run {
+                let offset = t - first_stamp_s;
+                match &mut f.assigner {
+                    Some(a) if f.tracking => {
+                        let before = a.line;
+                        if a.next(t) != (f.position as u32, false) {
+                            f.tracking = false;
+                            f.consecutive = before;
+                            f.consecutive.push(f.position as f64, offset);
+                        }
+                    }
+                    assigner => {
+                        if let Some(a) = assigner {
+                            a.next(t);
+                        }
+                        f.consecutive.push(f.position as f64, offset);
+                    }
+                }
+                f.position += 1;
+            }
+            fitting = Some(f);
+            Ok(())
+        })
     })?;
+    if let Some(f) = fitting.take() {
+        finish(&mut segments[fitted], f);
+    }
     if let Some(f) = fitting.take() {
         finish(&mut segments[current], f);
     }
@@ -689,49 +773,69 @@ fn fit_lines(source: &mut dyn Replay, segments: &mut [SegmentStats]) -> Result<(
 /// Pass 4: the r.m.s. residual of the stamps about each segment's line, its
 /// start and rate.
 fn fit_residuals(source: &mut dyn Replay, segments: &mut [SegmentStats]) -> Result<()> {
-    let mut current = 0;
-    let mut position = 0;
-    let mut assigner: Option<Assigner> = None;
-    let mut sums = (0.0, 0.0);
-    let close = |stats: &mut SegmentStats, (sum_sq, count): (f64, f64)| {
+    /// A segment's residuals so far.
+    #[derive(Clone, Copy)]
+    struct Residuals {
+        sum_sq: f64,
+        count: f64,
+        position: usize,
+        assigner: Option<Assigner>,
+    }
+    let close = |stats: &mut SegmentStats, r: Residuals| {
         if let Some((a, b)) = stats.line {
             let seg = &mut stats.segment;
-            seg.jitter_s = (sum_sq / count).sqrt();
+            seg.jitter_s = (r.sum_sq / r.count).sqrt();
             seg.start_s = seg.first_stamp_s + a;
             seg.sample_rate_hz = 1.0 / b;
         }
     };
+    let empty = Residuals {
+        sum_sq: 0.0,
+        count: 0.0,
+        position: 0,
+        assigner: None,
+    };
+    let (mut current, mut summed) = (0, 0);
+    let mut sums = empty;
     let n = segments.last().map_or(0, |s| s.segment.end_index);
-    each_time(source, Some(n), |i, t| {
-        while i >= segments[current].segment.end_index {
-            close(&mut segments[current], sums);
-            sums = (0.0, 0.0);
-            position = 0;
-            assigner = None;
-            current += 1;
-        }
-        let stats = &segments[current];
-        let Some((a, b)) = stats.line else {
-            return Ok(());
-        };
-        let seg = &stats.segment;
-        let k = if seg.repaired {
-            let assigner = assigner
-                .get_or_insert_with(|| Assigner::new(seg.first_stamp_s, seg.assignment_t0_s));
-            match assigner.next(t) {
-                (_, true) => return Ok(()),
-                (k, false) => f64::from(k),
+    let ends: Vec<usize> = segments.iter().map(|s| s.segment.end_index).collect();
+    each_run(source, Some(n), |first, t_s| {
+        each_span(&mut current, &ends, first, t_s, |s, _, run| {
+            while summed < s {
+                close(&mut segments[summed], std::mem::replace(&mut sums, empty));
+                summed += 1;
             }
-        } else {
-            position as f64
-        };
-        position += 1;
-        let r = t - seg.first_stamp_s - (a + b * k);
-        sums.0 += r * r;
-        sums.1 += 1.0;
-        Ok(())
+            let stats = &segments[s];
+            let Some((a, b)) = stats.line else {
+                return Ok(());
+            };
+            let seg = &stats.segment;
+            // Summed in a local copy, kept in registers over the run.
+            let mut r = sums;
+            if seg.repaired {
+                let assigner = r
+                    .assigner
+                    .get_or_insert_with(|| Assigner::new(seg.first_stamp_s, seg.assignment_t0_s));
+                for &t in run {
+                    if let (k, false) = assigner.next(t) {
+                        let e = t - seg.first_stamp_s - (a + b * f64::from(k));
+                        r.sum_sq += e * e;
+                        r.count += 1.0;
+                    }
+                }
+            } else {
+                for &t in run {
+                    let e = t - seg.first_stamp_s - (a + b * r.position as f64);
+                    r.sum_sq += e * e;
+                    r.count += 1.0;
+                    r.position += 1;
+                }
+            }
+            sums = r;
+            Ok(())
+        })
     })?;
-    close(&mut segments[current], sums);
+    close(&mut segments[summed], sums);
     Ok(())
 }
 
@@ -754,6 +858,21 @@ impl LineFit {
         self.skt += k * t;
     }
 
+    /// Whether the stamp `t` rounds to index `k` on the line ([`Self::line`]):
+    /// (t − a)/b in [k − ½, k + ½), with both sides multiplied by n·(n·Σkt − Σk·Σt),
+    /// so no division. False when there is no line with a positive slope.
+    fn next_index_is(&self, t: f64, k: f64) -> bool {
+        let det = self.n * self.skk - self.sk * self.sk;
+        let slope = self.n * self.skt - self.sk * self.st;
+        if !(det > 0.0 && slope > 0.0) {
+            return false;
+        }
+        // (t − a)/b = (n·t − Σt)·det / (n·slope) + Σk/n, as a = (Σt − b·Σk)/n, b = slope/det.
+        let left = (self.n * t - self.st) * det;
+        let base = self.n * k - self.sk;
+        left >= (base - 0.5 * self.n) * slope && left < (base + 0.5 * self.n) * slope
+    }
+
     /// (a, b), or `None` with fewer than two distinct k.
     fn line(&self) -> Option<(f64, f64)> {
         let det = self.n * self.skk - self.sk * self.sk;
@@ -769,7 +888,7 @@ impl LineFit {
 /// Grid indices from stamps finer than the sampling (see the module docs): each
 /// sample at the grid index nearest its stamp, tracking the running fit. The same
 /// stamps in the same order get the same indices, however often it is replayed.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 struct Assigner {
     first_stamp_s: f64,
     /// T₀, the segment's mean interval.
@@ -795,25 +914,36 @@ impl Assigner {
     }
 
     /// The grid index of the next stamp, and whether it duplicates the one before.
+    #[inline(always)]
     fn next(&mut self, ti: f64) -> (u32, bool) {
         if !self.started {
             self.started = true;
             self.line.push(0.0, 0.0);
             return (0, false);
         }
+        let offset = ti - self.first_stamp_s;
+        let line = &self.line;
+        // Nearly every stamp is the next index: whether it is, is asked of the fit
+        // without a division (the quotient below, multiplied out), and the index
+        // taken from `k`, so the sums it updates wait on nothing: the fits of
+        // successive stamps overlap. Inlined, the sums stay in registers.
+        if line.n >= SLOPE_FIT_MIN_POINTS
+            && let Some(step) = self.k.checked_add(1)
+            && line.next_index_is(offset, f64::from(step))
+        {
+            self.k = step;
+            self.line.push(f64::from(step), offset);
+            return (step, false);
+        }
         // Until the fit has enough points its slope is noisier than the mean
         // interval T₀ (whose bias, the lost-line fraction, matters only far out).
-        let line = &self.line;
         let fitted = match line.n >= SLOPE_FIT_MIN_POINTS {
             true => line.line(),
             false => None,
         };
         let (a, b) = fitted.unwrap_or_else(|| ((line.st - self.t0 * line.sk) / line.n, self.t0));
-        let offset = ti - self.first_stamp_s;
         let predicted = round_half_away((offset - a) / b);
-        // Nearly every stamp is the next index. Taken from `k`, not from the quotient,
-        // the index and the sums it updates do not wait for the division: the fits of
-        // successive stamps overlap.
+        // The next index again (a quotient on the boundary, or before the fit is used).
         if let Some(step) = self.k.checked_add(1)
             && predicted == f64::from(step)
         {

@@ -316,9 +316,20 @@ pub(super) fn write_exact(values: &[f64], payload: &mut Vec<u8>) {
     let n = values.len();
     let start = payload.len();
     payload.resize(start + EXACT_BYTES * n, 0);
-    for (k, plane) in payload[start..].chunks_exact_mut(n.max(1)).enumerate() {
-        for (byte, v) in plane.iter_mut().zip(values) {
-            *byte = (v.to_bits() >> (56 - 8 * k)) as u8;
+    let planes = &mut payload[start..];
+    // Eight values at a time, as `read_exact` reads them (the transpose is its own inverse).
+    let whole = n - n % 8;
+    for i in (0..whole).step_by(8) {
+        let words = transpose_bytes(std::array::from_fn(|j| {
+            values[i + j].to_bits().swap_bytes()
+        }));
+        for (k, word) in words.iter().enumerate() {
+            planes[k * n + i..k * n + i + 8].copy_from_slice(&word.to_le_bytes());
+        }
+    }
+    for (i, v) in values.iter().enumerate().skip(whole) {
+        for k in 0..EXACT_BYTES {
+            planes[k * n + i] = (v.to_bits() >> (56 - 8 * k)) as u8;
         }
     }
 }
@@ -326,21 +337,52 @@ pub(super) fn write_exact(values: &[f64], payload: &mut Vec<u8>) {
 /// Reads `n` exact values, each checked finite.
 pub(super) fn read_exact(reader: &mut VarintReader<'_>, n: usize) -> Result<Vec<f64>, CodecError> {
     let planes = reader.take(EXACT_BYTES * n)?;
+    // Plane k holds byte k (most significant first) of every value. Eight values
+    // at a time are an 8 × 8 byte matrix, one word per plane, transposed in words.
+    const EXPONENT: u64 = 0x7FF0_0000_0000_0000;
+    let plane = |k: usize, i: usize| -> u64 {
+        let at = k * n + i;
+        u64::from_le_bytes(planes[at..at + 8].try_into().expect("eight bytes"))
+    };
     let mut bits = vec![0u64; n];
-    for (k, plane) in planes.chunks_exact(n.max(1)).enumerate() {
-        for (b, &byte) in bits.iter_mut().zip(plane) {
-            *b |= u64::from(byte) << (56 - 8 * k);
+    let mut eights = bits.chunks_exact_mut(8);
+    for (j, out) in (&mut eights).enumerate() {
+        let words = transpose_bytes(std::array::from_fn(|k| plane(k, 8 * j)));
+        for (o, word) in out.iter_mut().zip(words) {
+            *o = word.swap_bytes();
         }
     }
-    // Checked in one branch-free pass, then reinterpreted in place.
-    const EXPONENT: u64 = 0x7FF0_0000_0000_0000;
+    let whole = n - n % 8;
+    for (i, o) in (whole..n).zip(eights.into_remainder()) {
+        *o = (0..EXACT_BYTES).fold(0u64, |v, k| v << 8 | u64::from(planes[k * n + i]));
+    }
     if bits
         .iter()
         .fold(false, |bad, &b| bad | (b & EXPONENT == EXPONENT))
     {
         return Err(CodecError::corrupt("exact value is not finite"));
     }
+    // Same size and alignment: reinterpreted in place.
     Ok(bits.into_iter().map(f64::from_bits).collect())
+}
+
+/// The transpose of an 8 × 8 byte matrix held as eight words (row r: word r, column
+/// c: its byte c, least significant first): byte c of word r becomes byte r of word c.
+/// Three rounds swap the off-diagonal blocks of 4, 2 and 1 bytes.
+fn transpose_bytes(mut x: [u64; 8]) -> [u64; 8] {
+    for (half, mask) in [
+        (4, 0x0000_0000_FFFF_FFFF_u64),
+        (2, 0x0000_FFFF_0000_FFFF),
+        (1, 0x00FF_00FF_00FF_00FF),
+    ] {
+        let shift = 8 * half as u32;
+        for r in (0..8).filter(|r| r & half == 0) {
+            let (a, b) = (x[r], x[r + half]);
+            x[r] = (a & mask) | ((b & mask) << shift);
+            x[r + half] = ((a >> shift) & mask) | (b & !mask);
+        }
+    }
+    x
 }
 
 /// Reads one column of `n` values stored as `encoding`.
@@ -373,6 +415,65 @@ pub(super) fn read_column(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn exact_columns_of_every_length_come_back_bit_for_bit() {
+        let special = [
+            0.0,
+            -0.0,
+            f64::MIN_POSITIVE / 3.0,
+            f64::MAX,
+            -f64::MAX,
+            9.80665,
+            -1e-300,
+        ];
+        for n in 0..=40 {
+            let values: Vec<f64> = (0..n)
+                .map(|i| match special.get(i % 11) {
+                    Some(&v) => v,
+                    None => (i as f64 * 0.37).sin() * 9.81,
+                })
+                .collect();
+            let mut payload = vec![0xAB];
+            write_exact(&values, &mut payload);
+            assert_eq!(payload.len(), 1 + EXACT_BYTES * n);
+            // Plane k holds byte k, most significant first, of every value.
+            for (i, v) in values.iter().enumerate() {
+                assert_eq!(
+                    payload[1 + i],
+                    (v.to_bits() >> 56) as u8,
+                    "n {n}, value {i}"
+                );
+                assert_eq!(
+                    payload[1 + 7 * n + i],
+                    v.to_bits() as u8,
+                    "n {n}, value {i}"
+                );
+            }
+            let mut reader = VarintReader {
+                bytes: &payload,
+                pos: 1,
+            };
+            let back = read_exact(&mut reader, n).unwrap();
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&back), bits(&values), "n {n}");
+            // A non-finite value anywhere is refused.
+            for bad in (0..n).step_by(7) {
+                let mut damaged = values.clone();
+                damaged[bad] = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][bad % 3];
+                let mut payload = Vec::new();
+                write_exact(&damaged, &mut payload);
+                let mut reader = VarintReader {
+                    bytes: &payload,
+                    pos: 0,
+                };
+                assert!(
+                    read_exact(&mut reader, n).is_err(),
+                    "n {n}, non-finite at {bad}"
+                );
+            }
+        }
+    }
 
     #[test]
     fn varint_len_counts_seven_bits_a_byte() {
