@@ -4,14 +4,17 @@
 //! few chunks ahead of the analysis, so an analysis of an 8-hour stream holds a
 //! page of compressed chunks and a few decoded ones, not the stream.
 //!
-//! The first pass (over the times, to plan the segments) keeps what the later ones
-//! need: the compressed chunks while they fit in [`KEPT_BYTES`] (an hour at 1 kHz
-//! does), so the database is read once; and when every chunk's time is uniform,
-//! its header's `t0` and `dt` (24 bytes a chunk), so the other passes over the
-//! times read nothing at all. SQLite reads a whole blob even for
-//! `substr(payload, 1, 48)`, so a prefix costs as much as the chunk there; the
-//! prefixes are read only past the kept budget, where PostgreSQL fetches the first
-//! TOAST slice alone.
+//! The passes over the times (to plan the segments) read no payload when every
+//! chunk's time is uniform: its first time and sample period are columns of the
+//! chunk's row (`uniform_dt_s`, migration 0006), read once for all the passes.
+//! Otherwise (stamped chunks, or chunks stored before that column) the first pass
+//! reads the chunks and keeps what the later ones need: each chunk's header `t0` and
+//! `dt` when all are uniform, so the other passes over the times read nothing. The
+//! first pass that reads the chunks keeps them, compressed, while they fit in
+//! [`KEPT_BYTES`] (an hour of ADXL345 counts at 1 kHz does), so the database is read
+//! once. SQLite reads a whole blob even for `substr(payload, 1, 48)`, so a prefix
+//! costs as much as the chunk there; the prefixes are read only past the kept
+//! budget, where PostgreSQL fetches the first TOAST slice alone.
 
 use analysis::exposure::{CLIPPING_FRACTION, ClippingCount};
 use analysis::replay::{Columns, Piece, Replay};
@@ -49,8 +52,13 @@ pub struct StoredStream {
     /// Every chunk, compressed, once a pass over the times has read them all
     /// within [`KEPT_BYTES`].
     kept: Option<Vec<StoredChunk>>,
-    /// Every chunk's time, once a pass over the times has found them all uniform.
+    /// Every chunk's time, once the chunks' columns or a pass over the times have
+    /// found them all uniform.
     uniform: Option<Vec<UniformTime>>,
+    /// Whether the chunks' time columns have been read.
+    columns_read: bool,
+    /// Whether a pass has read the chunks (the first one keeps them if they fit).
+    read_once: bool,
     page_chunks: i64,
     kept_bytes: usize,
     /// Queries made to the database so far (pages and header pages).
@@ -81,6 +89,8 @@ impl StoredStream {
             clipping: None,
             kept: None,
             uniform: None,
+            columns_read: false,
+            read_once: false,
             page_chunks: PAGE_CHUNKS,
             kept_bytes: KEPT_BYTES,
             queries: Default::default(),
@@ -144,6 +154,27 @@ impl StoredStream {
             }
         }
         Ok(Some(times))
+    }
+
+    /// Every chunk's time from the chunks' columns, when all are uniform (`None`: one
+    /// is not, or was stored before the `uniform_dt_s` column existed).
+    fn uniform_times_of_columns(&self) -> analysis::Result<Option<Vec<UniformTime>>> {
+        let rows = self.query(
+            || "reading the chunks' times".to_string(),
+            db::samples::chunk_times(&self.db, self.stream_id, 0, self.chunks),
+        )?;
+        if rows.len() as i64 != self.chunks {
+            return Ok(None);
+        }
+        let time = |&(_, samples, t0_s, dt_s): &(i64, i64, f64, Option<f64>)| {
+            let time = UniformTime {
+                t0_s,
+                dt_s: dt_s?,
+                samples: usize::try_from(samples).ok()?,
+            };
+            time.is_valid().then_some(time)
+        };
+        Ok(rows.iter().map(time).collect())
     }
 
     /// Whether the chunks, compressed, fit in the bytes kept between passes.
@@ -210,8 +241,10 @@ impl StoredStream {
             return Ok((samples, clipped));
         }
         let times_pass = columns == Columns::Times;
-        // What this pass keeps: the chunks if they fit the budget, their uniform times.
-        let mut kept = (times_pass && self.fits_kept_budget()?).then(Vec::new);
+        // What the first pass that reads the chunks keeps: them, if they fit the
+        // budget; a pass over the times, their uniform times.
+        let first_read = !std::mem::replace(&mut self.read_once, true);
+        let mut kept = (first_read && self.fits_kept_budget()?).then(Vec::new);
         let mut kept_bytes = 0usize;
         let mut uniform = times_pass.then(Vec::new);
         let mut first = 0;
@@ -266,8 +299,8 @@ impl StoredStream {
             }
         }
         batch.flush();
+        self.kept = kept;
         if times_pass {
-            self.kept = kept;
             self.uniform = uniform;
         }
         Ok((samples, clipped))
@@ -346,6 +379,10 @@ impl Replay for StoredStream {
         columns: Columns,
         visit: &mut dyn FnMut(Piece<'_>) -> analysis::Result<()>,
     ) -> analysis::Result<()> {
+        if columns == Columns::Times && !self.columns_read {
+            self.columns_read = true;
+            self.uniform = self.uniform_times_of_columns()?;
+        }
         if columns == Columns::Times
             && let Some(uniform) = &self.uniform
         {
@@ -476,6 +513,7 @@ mod tests {
             .unwrap();
 
         let runtime = tokio::runtime::Handle::current();
+        let pool = pool.clone();
         let (whole, kept, reread) = tokio::task::spawn_blocking(move || {
             let choices = ExposureChoices::default();
             let kind = ExposureKind::HandArm;
@@ -490,39 +528,57 @@ mod tests {
             let pages = (content.chunks() as usize).div_ceil(PAGE_CHUNKS as usize);
             assert_eq!(
                 kept.queries(),
-                1 + pages,
-                "a small stream is sized, then read from the database once"
+                2 + pages,
+                "a small stream whose times are not all uniform: its chunks' time columns, \
+                 its size, then the chunks read from the database once"
             );
             let mut paged = stored().with_limits(3, 0);
             let from_pages = exposure_replay(&mut paged, 400.0, kind, 8.0, choices).unwrap();
             assert!(paged.kept.is_none() && paged.uniform.is_none());
-            // Uniform times: past the budget, the database is read once for the times
-            // (the later passes over them read nothing) and once for the values.
+            // Uniform times: the passes over them read the chunks' time columns once and
+            // no payload; the values are read once.
             let chunks = clean_content.chunks();
             let mut kept_clean = stored_stream(clean.id, chunks);
             let from_kept_clean =
                 exposure_replay(&mut kept_clean, 400.0, kind, 8.0, choices).unwrap();
             assert_eq!(
                 kept_clean.queries(),
-                1 + (chunks as usize).div_ceil(PAGE_CHUNKS as usize)
+                2 + (chunks as usize).div_ceil(PAGE_CHUNKS as usize),
+                "its time columns, its size, its chunks once"
             );
+            let mut columns = stored_stream(clean.id, chunks).with_limits(3, 0);
+            let from_columns = exposure_replay(&mut columns, 400.0, kind, 8.0, choices).unwrap();
+            assert!(columns.kept.is_none() && columns.uniform.is_some());
+            assert_eq!(columns.queries(), 1 + (chunks as usize).div_ceil(3));
+            assert_eq!(
+                serde_json::to_value(&from_kept_clean).unwrap(),
+                serde_json::to_value(&from_columns).unwrap()
+            );
+            // Chunks stored before the time columns existed: past the budget the times
+            // come from the headers (read once), within it from the chunks kept.
+            runtime
+                .block_on(
+                    sqlx::query(
+                        "update sample_chunks set uniform_dt_s = null where stream_id = $1",
+                    )
+                    .bind(clean.id)
+                    .execute(&pool),
+                )
+                .unwrap();
             let mut headers = stored_stream(clean.id, chunks).with_limits(3, 0);
             let from_headers = exposure_replay(&mut headers, 400.0, kind, 8.0, choices).unwrap();
             assert!(headers.kept.is_none() && headers.uniform.is_some());
-            assert_eq!(headers.queries(), 2 * (chunks as usize).div_ceil(3));
-            assert_eq!(
-                serde_json::to_value(&from_kept_clean).unwrap(),
-                serde_json::to_value(&from_headers).unwrap()
-            );
-            // A stream larger than the budget is sized first and never gathered.
+            assert_eq!(headers.queries(), 1 + 2 * (chunks as usize).div_ceil(3));
             let mut sized = stored_stream(clean.id, chunks).with_limits(3, 1000);
             let from_sized = exposure_replay(&mut sized, 400.0, kind, 8.0, choices).unwrap();
             assert!(sized.kept.is_none() && sized.uniform.is_some());
-            assert_eq!(sized.queries(), 1 + 2 * (chunks as usize).div_ceil(3));
-            assert_eq!(
-                serde_json::to_value(&from_sized).unwrap(),
-                serde_json::to_value(&from_headers).unwrap()
-            );
+            assert_eq!(sized.queries(), 2 + 2 * (chunks as usize).div_ceil(3));
+            for other in [&from_headers, &from_sized] {
+                assert_eq!(
+                    serde_json::to_value(other).unwrap(),
+                    serde_json::to_value(&from_columns).unwrap()
+                );
+            }
             (whole, from_kept, from_pages)
         })
         .await

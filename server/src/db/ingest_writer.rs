@@ -155,8 +155,8 @@ async fn commit(pool: &SqlitePool, group: &[Job]) -> Result<Vec<bool>, sqlx::Err
                 }
                 // Numbered after the stream's last chunk in the same statement: one round trip.
                 sqlx::query(
-                    "insert into sample_chunks (stream_id, seq, t_start_s, t_end_s, sample_count, codec_version, payload) \
-                     select $1, coalesce(max(seq) + 1, 0), $2, $3, $4, $5, $6 from sample_chunks where stream_id = $1",
+                    "insert into sample_chunks (stream_id, seq, t_start_s, t_end_s, sample_count, codec_version, payload, uniform_dt_s) \
+                     select $1, coalesce(max(seq) + 1, 0), $2, $3, $4, $5, $6, $7 from sample_chunks where stream_id = $1",
                 )
                 .bind(job.stream_id)
                 .bind(c.t_start_s)
@@ -164,6 +164,7 @@ async fn commit(pool: &SqlitePool, group: &[Job]) -> Result<Vec<bool>, sqlx::Err
                 .bind(c.sample_count)
                 .bind(c.codec_version)
                 .bind(&c.payload)
+                .bind(c.uniform_dt_s())
                 .execute(&mut *tx)
                 .await?;
             }

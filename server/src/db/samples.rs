@@ -20,6 +20,19 @@ pub struct StoredChunk {
     pub payload: Vec<u8>,
 }
 
+impl StoredChunk {
+    /// The sample period when the chunk's times are uniform from `t_start_s`, as its
+    /// header holds them (the `uniform_dt_s` column; `None` otherwise).
+    pub fn uniform_dt_s(&self) -> Option<f64> {
+        crate::store::codec::uniform_time_of_prefix(&self.payload)
+            .filter(|u| {
+                u.t0_s.to_bits() == self.t_start_s.to_bits()
+                    && i64::try_from(u.samples) == Ok(self.sample_count)
+            })
+            .map(|u| u.dt_s)
+    }
+}
+
 /// The chunks of a stream overlapping [from_s, to_s] (all when unbounded), in order.
 pub async fn chunks(
     db: &Db,
@@ -76,8 +89,8 @@ macro_rules! insert_chunk {
     ($tx:ident, $stream_id:expr, $seq:expr, $chunk:expr) => {{
         let c = $chunk;
         sqlx::query(
-            "insert into sample_chunks (stream_id, seq, t_start_s, t_end_s, sample_count, codec_version, payload) \
-             values ($1, $2, $3, $4, $5, $6, $7)",
+            "insert into sample_chunks (stream_id, seq, t_start_s, t_end_s, sample_count, codec_version, payload, uniform_dt_s) \
+             values ($1, $2, $3, $4, $5, $6, $7, $8)",
         )
         .bind($stream_id)
         .bind($seq)
@@ -86,6 +99,7 @@ macro_rules! insert_chunk {
         .bind(c.sample_count)
         .bind(c.codec_version)
         .bind(&c.payload)
+        .bind(c.uniform_dt_s())
         .execute(&mut *$tx)
         .await?;
     }};
@@ -223,6 +237,27 @@ pub async fn chunk_bytes(
     .bind(first)
     .bind(first + count)
     .fetch_one(pool)
+    .await)
+}
+
+/// The times of chunks `first..first + count` of a stream as their columns hold them,
+/// in order: position, sample count, first time and, for uniform time, the sample
+/// period (`uniform_dt_s`). Reads no payload (SQLite answers from the index
+/// `sample_chunks_times`).
+pub async fn chunk_times(
+    db: &Db,
+    stream_id: i64,
+    first: i64,
+    count: i64,
+) -> Result<Vec<(i64, i64, f64, Option<f64>)>, sqlx::Error> {
+    on_pool!(db, pool => sqlx::query_as::<_, (i64, i64, f64, Option<f64>)>(
+        "select seq, sample_count, t_start_s, uniform_dt_s from sample_chunks \
+         where stream_id = $1 and seq >= $2 and seq < $3 order by seq",
+    )
+    .bind(stream_id)
+    .bind(first)
+    .bind(first + count)
+    .fetch_all(pool)
     .await)
 }
 

@@ -629,6 +629,19 @@ pub struct UniformTime {
 }
 
 impl UniformTime {
+    /// Whether a chunk can hold it: 1 to [`MAX_SAMPLES_PER_CHUNK`] samples, finite
+    /// times, a positive period (0 for one sample).
+    pub fn is_valid(&self) -> bool {
+        let (t0_s, dt_s, samples) = (self.t0_s, self.dt_s, self.samples);
+        (1..=MAX_SAMPLES_PER_CHUNK).contains(&samples)
+            && t0_s.is_finite()
+            && if samples == 1 {
+                dt_s == 0.0
+            } else {
+                dt_s.is_finite() && dt_s > 0.0 && (t0_s + (samples - 1) as f64 * dt_s).is_finite()
+            }
+    }
+
     /// The chunk's times, into `t_s` (cleared first).
     pub fn times_into(&self, t_s: &mut Vec<f64>) {
         t_s.clear();
@@ -649,20 +662,12 @@ pub fn uniform_time_of_prefix(prefix: &[u8]) -> Option<UniformTime> {
     if prefix.len() < layout.header_len || prefix[5] != TIME_UNIFORM {
         return None;
     }
-    let samples = read_u32(prefix, layout.samples) as usize;
-    let (t0_s, dt_s) = (read_f64(prefix, layout.t0), read_f64(prefix, layout.dt));
-    let valid = (1..=MAX_SAMPLES_PER_CHUNK).contains(&samples)
-        && t0_s.is_finite()
-        && if samples == 1 {
-            dt_s == 0.0
-        } else {
-            dt_s.is_finite() && dt_s > 0.0 && (t0_s + (samples - 1) as f64 * dt_s).is_finite()
-        };
-    valid.then_some(UniformTime {
-        t0_s,
-        dt_s,
-        samples,
-    })
+    let time = UniformTime {
+        t0_s: read_f64(prefix, layout.t0),
+        dt_s: read_f64(prefix, layout.dt),
+        samples: read_u32(prefix, layout.samples) as usize,
+    };
+    time.is_valid().then_some(time)
 }
 
 /// Splits a block into consecutive chunks of `samples_per_chunk` samples (the
