@@ -61,6 +61,7 @@ const SLOPE_FIT_MIN_POINTS: f64 = 64.0;
 
 /// Why a segment starts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum SegmentCause {
     /// The first sample of the record.
@@ -73,6 +74,7 @@ pub enum SegmentCause {
 
 /// How a segment's samples were put on its uniform grid.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum GridMethod {
     /// Each sample at the grid index nearest its stamp; lost samples filled by

@@ -59,6 +59,7 @@ const Q_BAND_LIMIT: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// One of the nine frequency weightings of ISO 8041-1. Serialised by its standard
 /// symbol (`"Wh"`, `"Wk"`, …).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub enum Weighting {
     /// Hand-transmitted vibration, all three axes (ISO 5349-1).
     Wh,

@@ -38,9 +38,9 @@ pub struct StreamInputs {
     /// The exposure document (as the exposure endpoint serves it).
     pub exposure: ExposureAssessment,
     /// The stored spectrum document (`GET …/spectrum`), if the stream is long enough.
-    pub spectrum: Option<Value>,
+    pub spectrum: Option<crate::analyses::StreamSpectrum>,
     /// The stored one-third-octave document (`GET …/third-octave`).
-    pub third_octave: Option<Value>,
+    pub third_octave: Option<crate::analyses::StreamThirdOctave>,
     /// Charts computed from the samples.
     pub time_history: TriaxialSeries,
     /// Weighted running r.m.s.
@@ -225,38 +225,30 @@ pub fn running_rms(
     Ok(bucket_max(&history.t_s, [x, y, z], RUNNING_RMS_POINTS))
 }
 
-fn spectrum_series(doc: &Value) -> SpectrumSeries {
-    let numbers = |v: &Value| -> Vec<f64> {
-        v.as_array()
-            .map(|a| a.iter().filter_map(Value::as_f64).collect())
-            .unwrap_or_default()
-    };
+fn spectrum_series(doc: &crate::analyses::StreamSpectrum) -> SpectrumSeries {
     SpectrumSeries {
-        frequency_hz: numbers(&doc["x"]["frequency_hz"]),
-        x_m2_s4_hz: numbers(&doc["x"]["psd_m2_s4_hz"]),
-        y_m2_s4_hz: numbers(&doc["y"]["psd_m2_s4_hz"]),
-        z_m2_s4_hz: numbers(&doc["z"]["psd_m2_s4_hz"]),
+        frequency_hz: doc.x.frequency_hz.clone(),
+        x_m2_s4_hz: doc.x.psd_m2_s4_hz.clone(),
+        y_m2_s4_hz: doc.y.psd_m2_s4_hz.clone(),
+        z_m2_s4_hz: doc.z.psd_m2_s4_hz.clone(),
     }
 }
 
-fn band_series(doc: &Value) -> BandSeries {
-    let bands = |axis: &str| doc[axis]["bands"].as_array().cloned().unwrap_or_default();
-    let x = bands("x");
-    let rms = |list: Vec<Value>| {
-        list.iter()
-            .map(|b| b["band_rms_m_s2"].as_f64().unwrap_or(0.0))
-            .collect()
+fn band_series(doc: &crate::analyses::StreamThirdOctave) -> BandSeries {
+    let rms = |axis: &analysis::spectrum::ThirdOctaveSpectrum| {
+        axis.bands.iter().map(|b| b.band_rms_m_s2).collect()
     };
     BandSeries {
-        centre_hz: x.iter().filter_map(|b| b["centre_hz"].as_f64()).collect(),
-        nominal_hz: x
+        centre_hz: doc.x.bands.iter().map(|b| b.band.centre_hz).collect(),
+        nominal_hz: doc
+            .x
+            .bands
             .iter()
-            .filter_map(|b| b["nominal_hz"].as_f64())
-            .map(|f| format!("{f}"))
+            .map(|b| format!("{}", b.band.nominal_hz))
             .collect(),
-        x_m_s2: rms(x),
-        y_m_s2: rms(bands("y")),
-        z_m_s2: rms(bands("z")),
+        x_m_s2: rms(&doc.x),
+        y_m_s2: rms(&doc.y),
+        z_m_s2: rms(&doc.z),
     }
 }
 

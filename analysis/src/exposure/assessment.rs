@@ -81,6 +81,7 @@ impl Default for AssessOptions {
 
 /// Values of one axis, without the k factor.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct AxisExposure {
     /// The frequency weighting applied, serialised by its symbol (`Wh`, `Wd`, `Wk`).
     pub weighting: Weighting,
@@ -103,6 +104,7 @@ pub struct AxisExposure {
 
 /// The three axes.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct AxesExposure {
     /// x axis.
     pub x: AxisExposure,
@@ -121,6 +123,7 @@ impl AxesExposure {
 
 /// The day the record stands for, k factors applied.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct DailyExposure {
     /// Daily exposure duration T, hours.
     pub exposure_h: f64,
@@ -140,6 +143,7 @@ pub struct DailyExposure {
 
 /// Stable codes of assessment warnings (the `code` field).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum WarningCode {
     /// fs/2 is below the weighting's upper band limit: part of the band is missing.
@@ -184,6 +188,7 @@ pub enum WarningCode {
 
 /// A warning: a stable code and a sentence for the reader.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct Warning {
     /// Machine-readable code.
     pub code: WarningCode,
@@ -193,6 +198,7 @@ pub struct Warning {
 
 /// How the figures were obtained, so a report can say it and recompute them.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct ExposureMethod {
     /// The digital implementation of the weighting ([`WeightingFilter::method`]).
     pub weighting_filter: String,
@@ -212,6 +218,7 @@ pub struct ExposureMethod {
 
 /// The exposure document (`vibrolab analyze --json`, `GET /streams/{id}/exposure`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct ExposureAssessment {
     /// Hand-arm or whole-body.
     pub kind: ExposureKind,
@@ -238,6 +245,7 @@ pub struct ExposureAssessment {
 
 /// One segment of the record as the exposure document lists it.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct SegmentSummary {
     /// Time of its first sample, s (on the record's clock).
     pub start_s: f64,

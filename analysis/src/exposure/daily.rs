@@ -24,6 +24,7 @@ pub const MAX_EXPOSURE_H: f64 = 24.0;
 
 /// Which body route the vibration takes: selects weightings, k factors and limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "kebab-case")]
 pub enum ExposureKind {
     /// Hand-transmitted vibration (ISO 5349-1, -2): Wh on every axis, vector sum a_hv.
@@ -63,6 +64,7 @@ impl ExposureKind {
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
 )]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ExposureStatus {
     /// A(8) ≤ action value.

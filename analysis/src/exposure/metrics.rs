@@ -10,6 +10,7 @@ pub const DEFAULT_INTEGRATION_TIME_S: f64 = 1.0;
 /// How the running r.m.s. integrates the squared signal (ISO 2631-1:1997 6.3.1;
 /// ISO 8041-1 "running r.m.s.").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum RunningRms {
     /// Rectangular moving window of length τ (ISO 2631-1 eq. 2, linear integration).

@@ -11,7 +11,8 @@ use crate::{Error, Result};
 ///
 /// `value` is in the unit of the spectrum searched: (m/s²)²/Hz for a [`Psd`],
 /// m/s² for an [`AmplitudeSpectrum`].
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct SpectralPeak {
     /// Index of the peak bin (the middle of a flat top, rounded down).
     pub bin: usize,

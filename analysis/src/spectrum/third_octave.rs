@@ -25,7 +25,8 @@ pub const REFERENCE_FREQUENCY_HZ: f64 = 1000.0;
 pub const NOMINAL_MANTISSAS: [f64; 10] = [1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0];
 
 /// One one-third-octave band.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct ThirdOctaveBand {
     /// Band index n relative to 1 kHz (n = −30 → 1 Hz, n = 26 → 400 Hz).
     pub index: i32,
@@ -123,6 +124,7 @@ fn rename(error: Error, parameter: &str) -> Error {
 ///
 /// Serialised in snake_case: `"proportional"`, `"whole_bins"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum BandIntegration {
     /// Each bin k stands for the interval `[f_k − df/2, f_k + df/2]` with constant
@@ -164,7 +166,8 @@ impl Default for ThirdOctaveConfig {
 }
 
 /// A band and its r.m.s. value.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct ThirdOctaveLevel {
     /// The band.
     #[serde(flatten)]
@@ -178,7 +181,8 @@ pub struct ThirdOctaveLevel {
 }
 
 /// One-third-octave band r.m.s. values of a record.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct ThirdOctaveSpectrum {
     /// Bands in ascending frequency.
     pub bands: Vec<ThirdOctaveLevel>,
@@ -248,7 +252,8 @@ pub fn third_octave(psd: &Psd, config: &ThirdOctaveConfig) -> Result<ThirdOctave
 }
 
 /// A band's r.m.s. times the frequency weighting's factor at its centre.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct WeightedBand {
     /// Band index n relative to 1 kHz.
     pub index: i32,
@@ -265,7 +270,8 @@ pub struct WeightedBand {
 }
 
 /// One-third-octave band values weighted band by band, and their sum.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct WeightedThirdOctave {
     /// The frequency weighting (`Wh`, `Wd`, `Wk`, …).
     pub weighting: crate::weighting::Weighting,

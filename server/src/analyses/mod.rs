@@ -243,19 +243,18 @@ pub fn running_rms(
 }
 
 /// One axis's Welch PSD and its highest peaks.
-#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
 pub struct AxisSpectrum {
     /// Bin frequencies (Hz).
     pub frequency_hz: Vec<f64>,
     /// One-sided PSD ((m/s²)²/Hz).
     pub psd_m2_s4_hz: Vec<f64>,
     /// The highest peaks: frequency (Hz) and PSD value.
-    #[schema(value_type = Vec<Object>)]
     pub peaks: Vec<analysis::spectrum::SpectralPeak>,
 }
 
 /// Welch PSD of the three axes.
-#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
 pub struct StreamSpectrum {
     /// Sample rate used (Hz).
     pub sample_rate_hz: f64,
@@ -315,38 +314,31 @@ pub fn spectrum_of(
 }
 
 /// One-third-octave band r.m.s. of each axis.
-#[derive(Debug, Clone, Serialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
 pub struct StreamThirdOctave {
     /// Sample rate used (Hz).
     pub sample_rate_hz: f64,
     /// Segment length of the PSD the bands are integrated from.
     pub segment_len: usize,
     /// x axis bands.
-    #[schema(value_type = Object)]
     pub x: analysis::spectrum::ThirdOctaveSpectrum,
     /// y axis bands.
-    #[schema(value_type = Object)]
     pub y: analysis::spectrum::ThirdOctaveSpectrum,
     /// z axis bands.
-    #[schema(value_type = Object)]
     pub z: analysis::spectrum::ThirdOctaveSpectrum,
     /// With `kind`: each axis's bands weighted by its exposure weighting (hand-arm Wh;
     /// whole-body Wd, Wd, Wk), before the k factors, with a_w summed from the bands.
-    #[schema(value_type = Option<Object>)]
     pub weighted: Option<WeightedAxes>,
 }
 
 /// The weighted bands of x, y and z.
-#[derive(Debug, Clone, serde::Serialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize, utoipa::ToSchema)]
 pub struct WeightedAxes {
     /// x.
-    #[schema(value_type = Object)]
     pub x: analysis::spectrum::WeightedThirdOctave,
     /// y.
-    #[schema(value_type = Object)]
     pub y: analysis::spectrum::WeightedThirdOctave,
     /// z.
-    #[schema(value_type = Object)]
     pub z: analysis::spectrum::WeightedThirdOctave,
 }
 

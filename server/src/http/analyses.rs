@@ -231,7 +231,7 @@ pub struct ExposureQuery {
 /// action and limit values, times to reach them; warnings; method.
 #[utoipa::path(get, path = "/api/v1/streams/{id}/exposure", tag = "analyses",
     params(("id" = i64, Path, description = "Stream id"), ExposureQuery),
-    responses((status = 200, description = "The exposure document", body = Object), (status = 404, body = Problem), (status = 422, body = Problem)))]
+    responses((status = 200, description = "The exposure document", body = analysis::exposure::ExposureAssessment), (status = 404, body = Problem), (status = 422, body = Problem)))]
 async fn stream_exposure(
     State(state): State<AppState>,
     principal: Principal,

@@ -191,6 +191,14 @@ fn optional(result: ApiResult<serde_json::Value>) -> ApiResult<Option<serde_json
     }
 }
 
+/// A stored document as its type (a stored document that does not read as one is
+/// the server's fault, not the request's).
+fn typed<T: serde::de::DeserializeOwned>(doc: Option<serde_json::Value>) -> ApiResult<Option<T>> {
+    doc.map(serde_json::from_value)
+        .transpose()
+        .map_err(ApiError::internal)
+}
+
 /// Everything a stream's section needs: the stored exposure document (the exposure
 /// endpoint's), the stored spectrum and bands (the endpoints' defaults), and charts.
 async fn stream_inputs(
@@ -244,7 +252,7 @@ async fn stream_inputs(
                 },
             )
             .await;
-            (optional(spectrum)?, optional(bands)?)
+            (typed(optional(spectrum)?)?, typed(optional(bands)?)?)
         }
         Err(_) => (None, None),
     };
