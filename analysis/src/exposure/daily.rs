@@ -276,6 +276,7 @@ pub fn time_to_reach_vdv_h(
 
 /// One task of a working day: a vibration magnitude held for a duration.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct Task {
     /// What the task is (tool, process); reported back with its partial exposure.
     pub name: String,
@@ -287,6 +288,7 @@ pub struct Task {
 
 /// A task's contribution to the day.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct PartialExposure {
     /// The task's name.
     pub name: String,
@@ -298,6 +300,10 @@ pub struct PartialExposure {
 
 /// The day of several tasks (`POST /exposure/daily`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
+// No other field: the whole-body day (which has these and more) is told apart by it
+// in the daily document's schema (`oneOf`).
+#[serde(deny_unknown_fields)]
 pub struct WorkdayExposure {
     /// Hand-arm or whole-body.
     pub kind: ExposureKind,
@@ -370,6 +376,7 @@ pub fn daily_exposure(kind: ExposureKind, tasks: &[Task]) -> Result<WorkdayExpos
 
 /// One value per axis, named on the wire (`{"x": …, "y": …, "z": …}`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct Axes<T> {
     /// x (fore-and-aft on the body).
     pub x: T,
@@ -397,6 +404,7 @@ pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
 /// A VDV measured on a task, per axis, before the k factors, with the duration it
 /// was measured over.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct MeasuredVdv {
     /// VDV of each axis, m/s^1.75 (frequency-weighted, before k).
     pub vdv_m_s1_75: [f64; 3],
@@ -407,6 +415,7 @@ pub struct MeasuredVdv {
 /// One whole-body task: each axis's frequency-weighted r.m.s. before the k factors,
 /// held for a duration, with its VDV when measured.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct WholeBodyTask {
     /// What the task is (vehicle, route).
     pub name: String,
@@ -420,6 +429,7 @@ pub struct WholeBodyTask {
 
 /// One axis of a whole-body day.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct WholeBodyAxisDay {
     /// A_j(8) = k_j · sqrt(Σ a_wj,i² T_i / 8 h), m/s².
     pub a8_m_s2: f64,
@@ -431,6 +441,7 @@ pub struct WholeBodyAxisDay {
 
 /// A whole-body task's contribution to the day.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct WholeBodyPartial {
     /// The task's name.
     pub name: String,
@@ -446,6 +457,7 @@ pub struct WholeBodyPartial {
 
 /// A whole-body working day (Directive 2002/44/EC Annex B.1), combined axis by axis.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct WholeBodyDay {
     /// Always whole-body.
     pub kind: ExposureKind,

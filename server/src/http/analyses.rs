@@ -561,19 +561,29 @@ pub struct DailyRequest {
 /// A_j(8) = k_j √(Σ a_wj,i² T_i / 8 h), then the highest (Directive 2002/44/EC
 /// Annex B.1), with `axes.{x,y,z}`, the daily VDV and the time to reach each value.
 #[utoipa::path(post, path = "/api/v1/exposure/daily", tag = "analyses", request_body = DailyRequest,
-    responses((status = 200, description = "{kind, exposure_h, a8_m_s2, points, status, partials}; whole-body per axis adds dominant_axis, axes, vdv_m_s1_75, vdv_status and the times to reach the action and limit values", body = Object), (status = 404, body = Problem), (status = 422, body = Problem)))]
+    responses((status = 200, description = "{kind, exposure_h, a8_m_s2, points, status, partials}; whole-body per axis adds dominant_axis, axes, vdv_m_s1_75, vdv_status and the times to reach the action and limit values", body = DailyDocument), (status = 404, body = Problem), (status = 422, body = Problem)))]
 async fn daily_exposure(
     State(state): State<AppState>,
     principal: Principal,
     AppJson(req): AppJson<DailyRequest>,
-) -> ApiResult<Json<Value>> {
+) -> ApiResult<Json<DailyDocument>> {
     let tasks = resolve_tasks(&state, &principal, req.kind, req.tasks).await?;
     let tasks: Vec<ResolvedTask> = tasks.into_iter().map(|(task, _)| task).collect();
-    let day = day_of(req.kind, &tasks)?;
-    Ok(Json(match day {
-        Day::Tasks(day) => to_value(day)?,
-        Day::WholeBody(day) => to_value(day)?,
+    Ok(Json(match day_of(req.kind, &tasks)? {
+        Day::Tasks(day) => DailyDocument::Tasks(day),
+        Day::WholeBody(day) => DailyDocument::WholeBody(day),
     }))
+}
+
+/// The daily exposure document: one value per task, or (whole-body with per-axis
+/// magnitudes) axis by axis.
+#[derive(Debug, serde::Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum DailyDocument {
+    /// Hand-arm, or whole-body from one value per task.
+    Tasks(analysis::exposure::WorkdayExposure),
+    /// Whole-body, each axis over the tasks.
+    WholeBody(Box<analysis::exposure::WholeBodyDay>),
 }
 
 /// A task with its magnitude: one value, or (whole-body) one per axis.
