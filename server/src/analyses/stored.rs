@@ -49,8 +49,8 @@ pub struct StoredStream {
     calibration: Option<Calibration>,
     clipping_range_m_s2: Option<f64>,
     clipping: Option<ClippingCount>,
-    /// Every chunk, compressed, once a pass over the times has read them all
-    /// within [`KEPT_BYTES`].
+    /// Every chunk, compressed, once the first pass that reads the chunks has read
+    /// them all within [`KEPT_BYTES`].
     kept: Option<Vec<StoredChunk>>,
     /// Every chunk's time, once the chunks' columns or a pass over the times have
     /// found them all uniform.
