@@ -611,12 +611,14 @@ fn pause_segments(source: &mut dyn Replay, stretches: &[Stretch]) -> Result<Vec<
     };
     let ends: Vec<usize> = stretches.iter().map(|s| s.range.end).collect();
     each_run(source, Some(n), |first, t_s| {
-        each_span(&mut stretch, &ends, first, t_s, |s, i, mut run| {
+        // `i`: the record index of `run[0]`.
+        each_span(&mut stretch, &ends, first, t_s, |s, mut i, mut run| {
             let s = &stretches[s];
             if i == s.range.start {
                 open(&mut segments, i, run[0], s.cause);
                 previous = run[0];
                 run = &run[1..];
+                i += 1;
             }
             let pause = s.median.map_or(f64::INFINITY, |m| PAUSE_FACTOR * m);
             let mut start = 0;
@@ -644,8 +646,7 @@ fn pause_segments(source: &mut dyn Replay, stretches: &[Stretch]) -> Result<Vec<
                 last.last_stamp_s = t_prev;
                 previous = t_prev;
                 if j < run.len() {
-                    let at = i + (i == s.range.start) as usize + j;
-                    open(&mut segments, at, run[j], SegmentCause::Pause);
+                    open(&mut segments, i + j, run[j], SegmentCause::Pause);
                     previous = run[j];
                     j += 1;
                 }
