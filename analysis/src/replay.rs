@@ -73,11 +73,49 @@ pub trait Replay {
         visit: &mut dyn FnMut(Piece<'_>) -> Result<()>,
     ) -> Result<()>;
 
+    /// The record's times as runs of evenly spaced samples, when the source knows
+    /// them without reading its samples (a stored stream whose chunks each have
+    /// uniform time): the runs cover the record in order. `None` (the default):
+    /// the times are read by replaying them. The planner then needs no pass over
+    /// the times when the runs all lie on one line
+    /// ([`crate::timebase::plan_replay`]).
+    ///
+    /// # Errors
+    /// [`Error::Source`] when the source cannot tell.
+    fn uniform_runs(&mut self) -> Result<Option<Vec<UniformRun>>> {
+        Ok(None)
+    }
+
     /// The samples at the sensor's range, counted by the source on the values as
     /// the sensor gave them (before a calibration the source applies), once a
     /// [`Columns::All`] replay has completed; `None` when it does not count.
     fn clipping(&self) -> Option<ClippingCount> {
         None
+    }
+}
+
+/// Consecutive samples of a record at evenly spaced times: sample `i` of the run
+/// is at `t0_s + i·dt_s` ([`Self::time`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UniformRun {
+    /// Time of the run's first sample, s.
+    pub t0_s: f64,
+    /// Interval between its samples, s (any value for a run of one sample).
+    pub dt_s: f64,
+    /// Samples in the run (at least one).
+    pub samples: usize,
+}
+
+impl UniformRun {
+    /// The time of the run's sample `i`, s: `t0_s + i·dt_s`, as a source that hands
+    /// out the run's times computes it.
+    pub fn time(&self, i: usize) -> f64 {
+        self.t0_s + i as f64 * self.dt_s
+    }
+
+    /// The time of its last sample, s.
+    pub fn last_s(&self) -> f64 {
+        self.time(self.samples.saturating_sub(1))
     }
 }
 

@@ -45,7 +45,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::replay::{Columns, InMemory, Piece, Replay};
+use crate::replay::{Columns, InMemory, Piece, Replay, UniformRun};
 use crate::{Error, Result};
 
 /// An interval longer than this many typical intervals ends a segment (a pause).
@@ -273,6 +273,11 @@ pub fn plan_segments(t_s: &[f64]) -> Result<SegmentPlan> {
 /// # Errors
 /// As [`plan_segments`]; the source's errors.
 pub fn plan_replay(source: &mut dyn Replay) -> Result<SegmentPlan> {
+    if let Some(runs) = source.uniform_runs()?
+        && let Some(plan) = plan_of_one_line(&runs)
+    {
+        return Ok(plan);
+    }
     let stretches = reset_stretches(source)?;
     let n = stretches.last().map_or(0, |s| s.range.end);
     if n < 2 {
@@ -318,6 +323,89 @@ pub fn plan_replay(source: &mut dyn Replay) -> Result<SegmentPlan> {
         }
     }
     Ok(SegmentPlan { segments })
+}
+
+/// Deviation from one line, in intervals, up to which runs of evenly spaced
+/// samples are planned without a pass over their times ([`plan_of_one_line`]).
+const ONE_LINE_TOLERANCE: f64 = 0.01;
+
+/// The plan of a record whose times are `runs` of evenly spaced samples lying on
+/// one line: every run's first and last sample (so, the times being linear within
+/// a run, every sample) within [`ONE_LINE_TOLERANCE`] of an interval of the chord
+/// from the record's first stamp to its last. The passes over the times would find
+/// no reset (no interval ≤ 0), no pause (none over 1.02 intervals), stamps finer
+/// than the sampling and every sample at its own grid index: one segment, nothing
+/// repaired, its line fitted to all the stamps. This computes that segment from
+/// the runs' closed-form sums, equal to the passes' result to the rounding of the
+/// sums, in time proportional to the runs, not the samples. `None` when the runs
+/// do not lie on one line (or are not valid runs): the passes plan them.
+fn plan_of_one_line(runs: &[UniformRun]) -> Option<SegmentPlan> {
+    let n: usize = runs.iter().map(|r| r.samples).sum();
+    let (first, last) = (runs.first()?, runs.last()?);
+    if n < 2 || runs.iter().any(|r| r.samples == 0) {
+        return None;
+    }
+    let first_stamp_s = first.t0_s;
+    let span_s = last.last_s() - first_stamp_s;
+    let interval_s = span_s / (n - 1) as f64;
+    if !(interval_s.is_finite() && interval_s > 0.0 && first_stamp_s.is_finite()) {
+        return None;
+    }
+    let tolerance_s = ONE_LINE_TOLERANCE * interval_s;
+    let mut fit = LineFit::default();
+    let mut resolution_s = f64::INFINITY;
+    let mut position = 0usize;
+    let mut previous_s = f64::NAN;
+    for run in runs {
+        let (p, m) = (position as f64, run.samples as f64);
+        let (t_first, t_last) = (run.t0_s, run.last_s());
+        let off_line = |t: f64, k: f64| (t - (first_stamp_s + k * interval_s)).abs();
+        if !(off_line(t_first, p) <= tolerance_s && off_line(t_last, p + m - 1.0) <= tolerance_s) {
+            return None;
+        }
+        if run.samples > 1 {
+            resolution_s = resolution_s.min(run.dt_s);
+        }
+        if position > 0 {
+            resolution_s = resolution_s.min(t_first - previous_s);
+        }
+        // Σ over j < m of k = p + j and o = c + j·d (the offset from the first stamp).
+        let (c, d) = (t_first - first_stamp_s, run.dt_s);
+        let s1 = m * (m - 1.0) / 2.0;
+        let s2 = (m - 1.0) * m * (2.0 * m - 1.0) / 6.0;
+        let d_s1 = if run.samples > 1 { d * s1 } else { 0.0 };
+        let d_s2 = if run.samples > 1 { d * s2 } else { 0.0 };
+        fit.n += m;
+        fit.sk += m * p + s1;
+        fit.skk += m * p * p + 2.0 * p * s1 + s2;
+        fit.st += m * c + d_s1;
+        fit.skt += p * (m * c + d_s1) + c * s1 + d_s2;
+        position += run.samples;
+        previous_s = t_last;
+    }
+    let (a, b) = fit.line().filter(|(_, b)| *b > 0.0)?;
+    // Σ e² of e = o − a − b·k over each run: (u + j·v)² with u = c − a − b·p, v = d − b.
+    let mut sum_sq = 0.0;
+    let mut position = 0usize;
+    for run in runs {
+        let (p, m) = (position as f64, run.samples as f64);
+        let u = run.t0_s - first_stamp_s - (a + b * p);
+        let v = if run.samples > 1 { run.dt_s - b } else { 0.0 };
+        let s1 = m * (m - 1.0) / 2.0;
+        let s2 = (m - 1.0) * m * (2.0 * m - 1.0) / 6.0;
+        sum_sq += m * u * u + 2.0 * u * v * s1 + v * v * s2;
+        position += run.samples;
+    }
+    let mut segment =
+        TimeSegment::consecutive(0..n, first_stamp_s + a, 1.0 / b, SegmentCause::RecordStart);
+    segment.method = GridMethod::NearestIndex;
+    segment.first_stamp_s = first_stamp_s;
+    segment.assignment_t0_s = interval_s;
+    segment.stamp_resolution_s = resolution_s;
+    segment.jitter_s = (sum_sq.max(0.0) / n as f64).sqrt();
+    Some(SegmentPlan {
+        segments: vec![segment],
+    })
 }
 
 /// Calls `visit(i, t_i)` for every time of the record, in order, and returns the
@@ -1327,5 +1415,184 @@ mod tests {
             plan_segments(&[0.0, f64::NAN]),
             Err(Error::NonFinite { .. })
         ));
+    }
+
+    /// A record held as runs of evenly spaced stamps, as a stored stream of uniform
+    /// chunks is: it offers the runs, and replays their times computed as it would.
+    struct Runs {
+        runs: Vec<UniformRun>,
+        offer_runs: bool,
+    }
+
+    impl Replay for Runs {
+        fn len(&self) -> usize {
+            self.runs.iter().map(|r| r.samples).sum()
+        }
+
+        fn replay(
+            &mut self,
+            _columns: Columns,
+            visit: &mut dyn FnMut(Piece<'_>) -> Result<()>,
+        ) -> Result<()> {
+            for run in &self.runs {
+                let t_s: Vec<f64> = (0..run.samples).map(|i| run.time(i)).collect();
+                visit(Piece {
+                    t_s: &t_s,
+                    axes: [&[], &[], &[]],
+                })?;
+            }
+            Ok(())
+        }
+
+        fn uniform_runs(&mut self) -> Result<Option<Vec<UniformRun>>> {
+            Ok(self.offer_runs.then(|| self.runs.clone()))
+        }
+    }
+
+    /// Runs of `sizes` samples at `fs` from `t0`, each run's first stamp moved by
+    /// `offsets[k % len]` s and its period scaled by (1 + `skew`).
+    fn runs_of(t0: f64, fs: f64, sizes: &[usize], offsets: &[f64], skew: f64) -> Vec<UniformRun> {
+        let mut position = 0;
+        sizes
+            .iter()
+            .enumerate()
+            .map(|(k, &samples)| {
+                let run = UniformRun {
+                    t0_s: t0 + position as f64 / fs + offsets[k % offsets.len()],
+                    dt_s: (1.0 + skew) / fs,
+                    samples,
+                };
+                position += samples;
+                run
+            })
+            .collect()
+    }
+
+    fn plans(runs: &[UniformRun]) -> (SegmentPlan, SegmentPlan) {
+        let mut offered = Runs {
+            runs: runs.to_vec(),
+            offer_runs: true,
+        };
+        let mut read = Runs {
+            runs: runs.to_vec(),
+            offer_runs: false,
+        };
+        (
+            plan_replay(&mut offered).unwrap(),
+            plan_replay(&mut read).unwrap(),
+        )
+    }
+
+    #[test]
+    fn runs_on_one_line_are_planned_from_their_sums_as_the_passes_plan_their_stamps() {
+        let sizes: Vec<usize> = [4096, 1, 4096, 333, 2, 4096, 1000]
+            .iter()
+            .cycle()
+            .take(200)
+            .copied()
+            .collect();
+        for (t0, fs, offsets, skew) in [
+            (0.0, 1000.0, vec![0.0], 0.0),
+            // The encoder's 0.25 µs rounding of each chunk's first time.
+            (12.5, 1000.0, vec![0.0, 2.5e-7, -1.0e-7, 2.4e-7], 1e-9),
+            (3600.0, 3200.0, vec![1e-7, -2e-7], -3e-7),
+            // A clock 100 ppm fast, and host times of a board started long ago.
+            (86_400.0, 100.0, vec![0.0, 5e-5], 1e-4),
+        ] {
+            let runs = runs_of(t0, fs, &sizes, &offsets, skew);
+            let what = format!("t0 {t0}, {fs} Hz, offsets {offsets:?}, skew {skew}");
+            let (fast, passes) = plans(&runs);
+            assert_eq!(fast.segments.len(), 1, "{what}");
+            assert_eq!(passes.segments.len(), 1, "{what}");
+            let (f, p) = (&fast.segments[0], &passes.segments[0]);
+            assert_eq!(
+                (
+                    f.start_index,
+                    f.end_index,
+                    f.samples,
+                    f.filled,
+                    f.duplicates
+                ),
+                (
+                    p.start_index,
+                    p.end_index,
+                    p.samples,
+                    p.filled,
+                    p.duplicates
+                ),
+                "{what}"
+            );
+            assert_eq!(
+                (f.method, f.cause, f.gap_s),
+                (p.method, p.cause, p.gap_s),
+                "{what}"
+            );
+            assert_eq!(f.repaired, p.repaired, "{what}");
+            let close = |name: &str, a: f64, b: f64, tol: f64| {
+                assert!(
+                    (a - b).abs() <= tol,
+                    "{what}: {name}: runs {a} vs stamps {b}"
+                );
+            };
+            let interval = 1.0 / fs;
+            close("rate", f.sample_rate_hz, p.sample_rate_hz, 1e-10 * fs);
+            // The passes' sums of 740 000 stamps carry their rounding (a few ns here).
+            close("start", f.start_s, p.start_s, 1e-5 * interval);
+            close(
+                "resolution",
+                f.stamp_resolution_s,
+                p.stamp_resolution_s,
+                1e-9 * interval,
+            );
+            close("jitter", f.jitter_s, p.jitter_s, 1e-5 * interval);
+            close("first stamp", f.first_stamp_s, p.first_stamp_s, 0.0);
+            close("T0", f.assignment_t0_s, p.assignment_t0_s, 1e-12 * interval);
+        }
+    }
+
+    #[test]
+    fn runs_off_one_line_are_planned_by_the_passes() {
+        let sizes = [1000usize; 20];
+        let fs = 1000.0;
+        // A pause of a second after run 3, a reset after run 10, a run 3 % of an
+        // interval off the line, a clock drifting by 2 % over the record.
+        let mut paused = runs_of(0.0, fs, &sizes, &[0.0], 0.0);
+        for run in &mut paused[4..] {
+            run.t0_s += 1.0;
+        }
+        let mut reset = runs_of(0.0, fs, &sizes, &[0.0], 0.0);
+        for run in &mut reset[11..] {
+            run.t0_s -= 11.0;
+        }
+        let mut off = runs_of(0.0, fs, &sizes, &[0.0], 0.0);
+        off[7].t0_s += 0.03 / fs;
+        // t = τ + α·τ²: a third of an interval off the chord mid-record.
+        let alpha = 0.3 / fs / 100.0;
+        let drifting: Vec<UniformRun> = runs_of(0.0, fs, &sizes, &[0.0], 0.0)
+            .into_iter()
+            .map(|run| {
+                let middle = run.t0_s + 0.5 * run.samples as f64 / fs;
+                UniformRun {
+                    t0_s: run.t0_s + alpha * run.t0_s * run.t0_s,
+                    dt_s: run.dt_s * (1.0 + 2.0 * alpha * middle),
+                    ..run
+                }
+            })
+            .collect();
+        for (name, runs, segments) in [
+            ("paused", paused, 2),
+            ("reset", reset, 2),
+            ("off", off, 1),
+            ("drifting", drifting, 1),
+        ] {
+            assert!(plan_of_one_line(&runs).is_none(), "{name}");
+            let (offered, read) = plans(&runs);
+            assert_eq!(offered, read, "{name}: the passes plan both");
+            assert_eq!(offered.segments.len(), segments, "{name}");
+        }
+        // Nothing to fit: no runs, one sample, an empty run.
+        assert!(plan_of_one_line(&[]).is_none());
+        assert!(plan_of_one_line(&runs_of(0.0, fs, &[1], &[0.0], 0.0)).is_none());
+        assert!(plan_of_one_line(&runs_of(0.0, fs, &[10, 0, 10], &[0.0], 0.0)).is_none());
     }
 }

@@ -17,7 +17,7 @@
 //! budget, where PostgreSQL fetches the first TOAST slice alone.
 
 use analysis::exposure::{CLIPPING_FRACTION, ClippingCount};
-use analysis::replay::{Columns, Piece, Replay};
+use analysis::replay::{Columns, Piece, Replay, UniformRun};
 
 use crate::db::samples::StoredChunk;
 use crate::db::{self, Db};
@@ -374,6 +374,25 @@ impl Replay for StoredStream {
         self.samples
     }
 
+    /// Every chunk's time from the chunks' columns when all are uniform: the planner
+    /// then reads no time at all for a stream on one line.
+    fn uniform_runs(&mut self) -> analysis::Result<Option<Vec<UniformRun>>> {
+        if !self.columns_read {
+            self.columns_read = true;
+            self.uniform = self.uniform_times_of_columns()?;
+        }
+        Ok(self.uniform.as_ref().map(|times| {
+            times
+                .iter()
+                .map(|t| UniformRun {
+                    t0_s: t.t0_s,
+                    dt_s: t.dt_s,
+                    samples: t.samples,
+                })
+                .collect()
+        }))
+    }
+
     fn replay(
         &mut self,
         columns: Columns,
@@ -573,11 +592,26 @@ mod tests {
             let from_sized = exposure_replay(&mut sized, 400.0, kind, 8.0, choices).unwrap();
             assert!(sized.kept.is_none() && sized.uniform.is_some());
             assert_eq!(sized.queries(), 2 + 2 * (chunks as usize).div_ceil(3));
-            for other in [&from_headers, &from_sized] {
-                assert_eq!(
-                    serde_json::to_value(other).unwrap(),
-                    serde_json::to_value(&from_columns).unwrap()
-                );
+            assert_eq!(
+                serde_json::to_value(&from_headers).unwrap(),
+                serde_json::to_value(&from_sized).unwrap()
+            );
+            // The time columns put every chunk on one line: planned from the chunks'
+            // sums, without the passes over 60 000 stamps that the headers' way makes;
+            // the same plan and figures, to the rounding of the passes' sums.
+            let (a, b) = (&from_columns, &from_headers);
+            assert_eq!(a.samples, b.samples);
+            assert_eq!(a.segments.len(), 1);
+            assert_eq!(b.segments.len(), 1);
+            let (sa, sb) = (&a.segments[0], &b.segments[0]);
+            assert!((sa.sample_rate_hz / sb.sample_rate_hz - 1.0).abs() < 1e-12);
+            assert_eq!(
+                (sa.samples, sa.filled, sa.duplicates),
+                (sb.samples, sb.filled, sb.duplicates)
+            );
+            for (x, y) in a.axes.iter().zip(b.axes.iter()) {
+                assert!((x.weighted_rms_m_s2 / y.weighted_rms_m_s2 - 1.0).abs() < 1e-12);
+                assert!((x.vdv_m_s1_75 / y.vdv_m_s1_75 - 1.0).abs() < 1e-12);
             }
             (whole, from_kept, from_pages)
         })
