@@ -134,7 +134,7 @@ def main():
     subject = api.post("/subjects", {"study_id": study["id"], "code": "S1"})
     session = api.post("/sessions", {"subject_id": subject["id"], "activity": "drill", "condition": "empty"})
     stream = api.post(f"/sessions/{session['id']}/streams",
-                      {"placement": "drill", "sample_rate_hz": args.sample_rate})
+                      {"placement": "handle", "sample_rate_hz": args.sample_rate})
     if args.capture:
         with open(args.capture, "rb") as f:
             capture = f.read()

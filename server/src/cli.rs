@@ -150,9 +150,19 @@ pub struct AnalyzeArgs {
     /// auto, adafruit_sensortest, sparkfun_example, i2cdevlib_raw, tutorial_xa_ya_za, serial_plotter or csv.
     #[arg(long, default_value = "auto")]
     pub format: String,
-    /// hand-arm (ISO 5349) or whole-body (ISO 2631-1).
-    #[arg(long, default_value = "hand-arm")]
-    pub kind: String,
+    /// hand-arm (ISO 5349) or whole-body (ISO 2631-1); by default the placement's
+    /// (a handle, the default placement: hand-arm; a seat, floor, deck or platform:
+    /// whole-body), as the server's `GET /streams/{id}/exposure`.
+    #[arg(long)]
+    pub kind: Option<String>,
+    /// Where the sensor sat: one of the placements of `GET /placements` (handle, seat,
+    /// floor, deck, platform; hand, wrist, elbow, knee …; drill and scooter accepted).
+    /// A body placement's figures are transmission, not exposure, and say so.
+    #[arg(long, default_value = "handle")]
+    pub placement: String,
+    /// The subject's posture: standing, seated or recumbent (whole-body guidance).
+    #[arg(long, default_value = "")]
+    pub posture: String,
     /// Sample rate (Hz) for captures without timestamps.
     #[arg(long)]
     pub sample_rate: Option<f64>,

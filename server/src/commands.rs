@@ -293,8 +293,16 @@ fn parse(args: &crate::cli::ParseArgs) -> anyhow::Result<ExitCode> {
 fn analyze(args: &crate::cli::AnalyzeArgs) -> anyhow::Result<ExitCode> {
     use crate::ingest::parse::FormatChoice;
     let format: FormatChoice = parse_choice("format", &args.format, "auto or a known format")?;
-    let kind: analysis::exposure::ExposureKind =
-        parse_choice("kind", &args.kind, "hand-arm or whole-body")?;
+    let placement = crate::placement::Placement::parse(&args.placement)
+        .map_err(|e| anyhow::anyhow!("--placement: {e}"))?;
+    let posture = crate::placement::Posture::parse(&args.posture)
+        .map_err(|e| anyhow::anyhow!("--posture: {e}"))?;
+    let defaults =
+        crate::placement::exposure_defaults(placement.name, posture.map_or("", |p| p.as_str()));
+    let kind: analysis::exposure::ExposureKind = match &args.kind {
+        Some(kind) => parse_choice("kind", kind, "hand-arm or whole-body")?,
+        None => defaults.kind,
+    };
     let running_rms: analysis::exposure::RunningRms =
         parse_choice("running-rms", &args.running_rms, "linear or exponential")?;
     let nominal_rate = sample_rate_arg(args.sample_rate)?;
@@ -328,6 +336,7 @@ fn analyze(args: &crate::cli::AnalyzeArgs) -> anyhow::Result<ExitCode> {
         .map_err(|e| anyhow::anyhow!("--{}: {e}", e.field().replace('_', "-")))?;
     doc.warnings
         .extend(crate::analyses::capture_warnings(&capture));
+    doc.warnings.extend(defaults.warnings_for(kind));
     let summary = CaptureSummary::of(&args.file, &capture);
     if args.json {
         let out = AnalyzeDocument {

@@ -6,26 +6,27 @@
 use crate::db::{self, Db};
 use crate::scenario::{ADXL345_LSB_M_S2, Placement, Scenario, simulate};
 
-/// The demo's sessions: scenario, posture, placements.
-const SESSIONS: [(Scenario, &str, &[Placement]); 4] = [
+/// The demo's sessions: scenario, the elbow's angle while drilling (part of the
+/// condition: a joint angle is not a posture), placements. Every subject stands.
+const SESSIONS: [(Scenario, Option<&str>, &[Placement]); 4] = [
     (
         Scenario::DrillEmpty,
-        "elbow_90",
+        Some("elbow_90"),
         &[Placement::Drill, Placement::Elbow, Placement::Knee],
     ),
     (
         Scenario::DrillWood,
-        "elbow_90",
+        Some("elbow_90"),
         &[Placement::Drill, Placement::Elbow, Placement::Knee],
     ),
     (
         Scenario::DrillConcrete,
-        "elbow_180",
+        Some("elbow_180"),
         &[Placement::Drill, Placement::Elbow, Placement::Knee],
     ),
     (
         Scenario::ScooterPavers,
-        "standing",
+        None,
         &[Placement::Scooter, Placement::Knee],
     ),
 ];
@@ -38,11 +39,15 @@ pub const DEMO_DURATION_S: f64 = 10.0;
 /// Creates the simulated sessions of one demo subject.
 pub async fn load_for_subject(db: &Db, subject_id: i64, code: &str) -> anyhow::Result<()> {
     let seed_base = u64::from(code.bytes().next().unwrap_or(b'A')) * 1000;
-    for (i, (scenario, posture, placements)) in SESSIONS.iter().enumerate() {
+    for (i, (scenario, elbow, placements)) in SESSIONS.iter().enumerate() {
+        let condition = match elbow {
+            Some(angle) => format!("{}_{angle}", scenario.condition()),
+            None => scenario.condition().into(),
+        };
         let fields = db::sessions::SessionFields {
             activity: scenario.activity().into(),
-            condition: scenario.condition().into(),
-            posture: (*posture).into(),
+            condition,
+            posture: crate::placement::Posture::Standing.as_str().into(),
             location: "lab (simulated)".into(),
             started_at: chrono::DateTime::from_timestamp(1_714_557_600 + 3600 * i as i64, 0),
             notes: format!("Simulated {} session for the demo.", scenario.as_str()),
@@ -53,7 +58,10 @@ pub async fn load_for_subject(db: &Db, subject_id: i64, code: &str) -> anyhow::R
                 db,
                 session.id,
                 &db::streams::StreamFields {
-                    placement: placement.as_str().into(),
+                    // Stored under the closed set's name: the drill's handle, the deck.
+                    placement: crate::placement::Placement::find(placement.as_str())
+                        .map_or(placement.as_str(), |p| p.name)
+                        .into(),
                     sensor_id: None,
                     sample_rate_hz: DEMO_RATE_HZ,
                     axis_orientation: String::new(),

@@ -16,6 +16,7 @@ pub mod gateway;
 pub mod http;
 pub mod ingest;
 pub mod live;
+pub mod placement;
 pub mod report;
 pub mod samples;
 pub mod scenario;

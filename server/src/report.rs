@@ -361,7 +361,8 @@ fn now() -> String {
 }
 
 /// The session report: one section per analysed stream; the headline is the
-/// stream with the highest A(8).
+/// stream with the highest A(8) among those that measure an exposure (every
+/// placement but a body-mounted one: [`crate::placement::PlacementRole`]).
 pub fn session_document(
     session: &Session,
     subject: &Subject,
@@ -380,15 +381,21 @@ pub fn session_document(
         })
         .collect();
     let hashes: Vec<String> = inputs.iter().map(|i| i.input_hash.clone()).collect();
+    let on_body = |i: &&StreamInputs| {
+        crate::placement::Placement::find(&i.stream.placement)
+            .is_some_and(|p| p.role == crate::placement::PlacementRole::Body)
+    };
+    let exposures = inputs.iter().filter(|i| !on_body(i)).count();
     let headline = inputs
         .iter()
+        .filter(|i| !on_body(i))
         .max_by(|a, b| a.exposure.daily.a8_m_s2.total_cmp(&b.exposure.daily.a8_m_s2))
         .map(|i| {
             let d = &i.exposure.daily;
             Summary {
                 basis: format!(
-                    "Highest A(8) of the session's {} analysed stream(s): stream {} ({}), {} h of exposure a day.",
-                    inputs.len(),
+                    "Highest A(8) of the session's {} stream(s) at a source placement (body-mounted sensors measure transmission, not exposure): stream {} ({}), {} h of exposure a day.",
+                    exposures,
                     i.stream.id,
                     i.stream.placement,
                     Figure::new(d.exposure_h, "h").text
@@ -404,8 +411,13 @@ pub fn session_document(
                 time_to_limit_value: hours(d.time_to_limit_value_h),
             }
         });
+    let basis = if inputs.is_empty() {
+        "No stream of this session holds samples: nothing to assess."
+    } else {
+        "Every analysed stream of this session is on the body (transmission, not exposure): no A(8) to assess; add a sensor at the source (handle, seat, floor, deck or platform)."
+    };
     let summary = headline.unwrap_or_else(|| Summary {
-        basis: "No stream of this session holds samples: nothing to assess.".into(),
+        basis: basis.into(),
         exposure_h: Figure::new(exposure_hours, "h"),
         a8: Figure::optional(None, "m/s²", "-"),
         points: Figure::optional(None, "", "-"),

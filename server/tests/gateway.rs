@@ -309,7 +309,8 @@ async fn stream_id(base: &str, token: &str, session: i64) -> Option<i64> {
     streams
         .as_array()?
         .iter()
-        .find(|s| s["placement"] == "drill")?["id"]
+        // `--port …=drill` names the drill's handle: stored as `handle`.
+        .find(|s| s["placement"] == "handle")?["id"]
         .as_i64()
 }
 

@@ -190,8 +190,8 @@ await step('create a session from the form', async () => {
   await go('#/sessions/new');
   await page.getByLabel('Subject').selectOption(String(subjectId));
   await page.getByLabel('Activity').fill('drill');
-  await page.getByLabel('Condition').fill('wood');
-  await page.getByLabel('Posture').fill('elbow_90');
+  await page.getByLabel('Condition').fill('wood_elbow_90');
+  await page.getByLabel('Posture').selectOption('standing');
   await page.getByLabel('Location').fill('lab');
   await screenshot('session-new');
   await page.getByRole('button', { name: 'Create session' }).click();
@@ -239,6 +239,10 @@ await step('session view: exposure card with traffic light, time series, spectru
   await go(`#/sessions/${sessionId}`);
   const card = page.locator('section.stream .exposure').first();
   await card.locator('.light').waitFor();
+  // By placement: the elbow is on the body (transmission), the drill's handle the exposure.
+  await card.getByText('Transmitted vibration (hand-arm)').waitFor();
+  await page.locator('section.stream .exposure').nth(1).getByText('Exposure (hand-arm)').waitFor();
+  assert(/handle/.test(await page.locator('section.stream h3').nth(1).textContent()), 'the drill is stored as its handle');
   const text = await card.textContent();
   assert(/A\(8\) \d+\.\d\d m\/s²/.test(text), `A(8) shown: ${text}`);
   assert(/(Below|Above) the (action|limit) value/.test(text), 'traffic light label');
@@ -262,7 +266,8 @@ await step('session view: exposure card with traffic light, time series, spectru
   await screenshot('session-zoomed');
   // Whole-body, 2 h: the card recomputes.
   await page.getByLabel('Exposure').selectOption('whole-body');
-  await card.getByText('Exposure (whole-body)').waitFor();
+  await card.getByText('Transmitted vibration (whole-body)').waitFor();
+  await page.locator('section.stream .exposure').nth(1).getByText('Exposure (whole-body)').waitFor();
   await page.getByRole('button', { name: 'Compute H1' }).click();
   await page.waitForFunction(() => /H1 from stream/.test(document.getElementById('tr-msg').textContent));
   await page.locator('.chart.tr canvas').waitFor();

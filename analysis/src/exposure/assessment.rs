@@ -184,6 +184,13 @@ pub enum WarningCode {
     RejectedLines,
     /// The declared sample rate disagrees with the measured one.
     NominalRateMismatch,
+    /// The sensor is on the body: the figures are transmitted vibration, not exposure.
+    BodyPlacement,
+    /// The stream's placement is outside the known set: whether it measures an
+    /// exposure is not known.
+    UnknownPlacement,
+    /// A recumbent subject: ISO 2631-1 gives no health guidance.
+    RecumbentNoHealthGuidance,
 }
 
 /// A warning: a stable code and a sentence for the reader.

@@ -504,7 +504,7 @@ mod tests {
             .await
             .unwrap();
         let fields = db::streams::StreamFields {
-            placement: "handle".into(),
+            placement: "hand".into(),
             sensor_id: None,
             sample_rate_hz: 400.0,
             axis_orientation: String::new(),

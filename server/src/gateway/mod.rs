@@ -54,8 +54,11 @@ impl SessionClock {
 pub struct PortSpec {
     /// Device path (`/dev/ttyACM0`).
     pub path: String,
-    /// Placement of the stream (`drill`, `elbow`, …).
+    /// Placement of the stream, the closed set's name (`drill` given: `handle`).
     pub placement: String,
+    /// The placement as given: the name of the port's spool directory (so a spool
+    /// written before the placements were a closed set is still found).
+    pub spool_name: String,
     /// Baud rate (default 115 200).
     pub baud: u32,
 }
@@ -91,9 +94,12 @@ impl std::str::FromStr for PortSpec {
                 "placement {placement:?} in {s:?}: use letters, digits, '_' or '-'"
             ));
         }
+        let known = crate::placement::Placement::parse(placement)
+            .map_err(|e| format!("--port {s:?}: {e}"))?;
         Ok(Self {
             path: path.to_string(),
-            placement: placement.to_string(),
+            placement: known.name.to_string(),
+            spool_name: placement.to_string(),
             baud,
         })
     }
@@ -209,7 +215,7 @@ pub async fn run(args: GatewayArgs) -> anyhow::Result<ExitCode> {
     let mut links = Vec::new();
     let mut statuses = Vec::new();
     for spec in &args.port {
-        let (spool, messages) = spool::Spool::open(&dir.join(&spec.placement))
+        let (spool, messages) = spool::Spool::open(&dir.join(&spec.spool_name))
             .with_context(|| format!("--spool for {}", spec.placement))?;
         let status = Arc::new(status::PortStatus::new(&spec.placement, &spec.path));
         for message in messages {
@@ -303,7 +309,14 @@ mod tests {
         let p: PortSpec = "/dev/ttyACM0=drill".parse().unwrap();
         assert_eq!(
             (p.path.as_str(), p.placement.as_str(), p.baud),
-            ("/dev/ttyACM0", "drill", 115_200)
+            ("/dev/ttyACM0", "handle", 115_200)
+        );
+        assert_eq!(p.spool_name, "drill");
+        assert!(
+            "/dev/x=bench_rig"
+                .parse::<PortSpec>()
+                .unwrap_err()
+                .contains("unknown placement")
         );
         let p: PortSpec = "/dev/ttyUSB1=elbow@9600".parse().unwrap();
         assert_eq!((p.placement.as_str(), p.baud), ("elbow", 9600));

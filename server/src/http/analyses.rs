@@ -213,7 +213,9 @@ pub(crate) fn to_value(v: impl Serialize) -> Result<Value, ApiError> {
 #[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct ExposureQuery {
-    /// `hand-arm` (ISO 5349, default) or `whole-body` (ISO 2631-1).
+    /// `hand-arm` (ISO 5349) or `whole-body` (ISO 2631-1); by default the stream's
+    /// placement's (`GET /placements`: a handle hand-arm, a seat, floor, deck or
+    /// platform whole-body; a body placement its route's, with a `body_placement` warning).
     #[param(value_type = Option<String>)]
     pub kind: Option<ExposureKind>,
     /// Daily exposure time (h), default 8.
@@ -239,7 +241,8 @@ async fn stream_exposure(
     AppQuery(q): AppQuery<ExposureQuery>,
 ) -> ApiResult<Json<Value>> {
     let stream = authorized_stream(&state, &principal, id, Need::Read).await?;
-    let kind = q.kind.unwrap_or(ExposureKind::HandArm);
+    let defaults = exposure_defaults(&state, &stream).await?;
+    let kind = q.kind.unwrap_or(defaults.kind);
     let hours = q.exposure_hours.unwrap_or(8.0);
     analysis::exposure::daily::check_exposure_hours("exposure_hours", hours)?;
     let choices = ExposureChoices {
@@ -247,9 +250,39 @@ async fn stream_exposure(
         exclude_start_s: check_exclude_start(q.exclude_start_s)?,
     };
     let samples = StreamSamples::load(&state, &stream).await?;
-    Ok(Json(
-        exposure_document(&state, &stream, &samples, kind, hours, choices).await?,
+    let mut doc = exposure_document(&state, &stream, &samples, kind, hours, choices).await?;
+    add_placement_warnings(&mut doc, &defaults, kind);
+    Ok(Json(doc))
+}
+
+/// What an exposure of `stream` defaults to and must say, from its placement and
+/// its session's posture ([`crate::placement::exposure_defaults`]).
+pub(crate) async fn exposure_defaults(
+    state: &AppState,
+    stream: &Stream,
+) -> ApiResult<crate::placement::ExposureDefaults> {
+    let posture = db::sessions::get(&state.db, stream.session_id)
+        .await?
+        .map(|s| s.posture)
+        .unwrap_or_default();
+    Ok(crate::placement::exposure_defaults(
+        &stream.placement,
+        &posture,
     ))
+}
+
+/// Appends the placement's and posture's warnings to an exposure document (after
+/// the stored analysis: they follow the stream's placement, not its samples).
+pub(crate) fn add_placement_warnings(
+    doc: &mut Value,
+    defaults: &crate::placement::ExposureDefaults,
+    kind: ExposureKind,
+) {
+    if let Some(warnings) = doc["warnings"].as_array_mut() {
+        for warning in defaults.warnings_for(kind) {
+            warnings.push(json!(warning));
+        }
+    }
 }
 
 /// `exclude_start_s`: finite and ≥ 0, default 0.

@@ -57,7 +57,9 @@ pub struct SessionReportQuery {
     /// `pdf` (default), `html`, `json` or `csv`.
     #[param(value_type = Option<String>)]
     pub format: Option<ReportFormat>,
-    /// `hand-arm` (default) or `whole-body`.
+    /// `hand-arm` or `whole-body`; by default that of the session's source
+    /// placements (a handle: hand-arm; a seat, floor, deck or platform: whole-body),
+    /// hand-arm when it has none.
     #[param(value_type = Option<String>)]
     pub kind: Option<ExposureKind>,
     /// Daily exposure time (h), default 8.
@@ -219,7 +221,10 @@ async fn stream_inputs(
         ..Default::default()
     };
     let value = stored::exposure_document(state, &stream, &samples, kind, hours, choices).await?;
-    let exposure: ExposureAssessment = serde_json::from_value(value).map_err(ApiError::internal)?;
+    let mut exposure: ExposureAssessment =
+        serde_json::from_value(value).map_err(ApiError::internal)?;
+    let defaults = stored::exposure_defaults(state, &stream).await?;
+    exposure.warnings.extend(defaults.warnings_for(kind));
     let (spectrum, third_octave) = match stored::segment_len(None, &stream) {
         Ok(len) => {
             let peaks = 5usize;
@@ -300,7 +305,10 @@ async fn session_report(
     AppQuery(q): AppQuery<SessionReportQuery>,
 ) -> ApiResult<Response> {
     let session = authorized_session(&state, &principal, id, Need::Read).await?;
-    let kind = q.kind.unwrap_or(ExposureKind::HandArm);
+    let streams = db::streams::list_for_session(&state.db, id).await?;
+    let kind = q.kind.unwrap_or_else(|| {
+        crate::placement::session_kind(streams.iter().map(|s| s.placement.as_str()))
+    });
     let hours = q.exposure_hours.unwrap_or(8.0);
     analysis::exposure::daily::check_exposure_hours("exposure_hours", hours)?;
     let running = q.running_rms.unwrap_or(RunningRms::Linear);
@@ -311,7 +319,7 @@ async fn session_report(
         .await?
         .ok_or_else(|| ApiError::not_found("study"))?;
     let mut inputs = Vec::new();
-    for stream in db::streams::list_for_session(&state.db, id).await? {
+    for stream in streams {
         if stream.sample_count > 0 {
             inputs.push(stream_inputs(&state, stream, kind, hours, running).await?);
         }

@@ -40,7 +40,9 @@ pub struct SessionInput {
     pub activity: Option<String>,
     /// Condition, e.g. `empty`, `wood`, `concrete`, `with_damping`.
     pub condition: Option<String>,
-    /// Posture, e.g. `elbow_90`, `elbow_180`.
+    /// Posture: `standing`, `seated`, `recumbent` (`sitting`, `lying` accepted), or
+    /// empty (not recorded). A joint angle or a task belongs in `condition`. It
+    /// selects the whole-body guidance (no health verdict for a recumbent subject).
     pub posture: Option<String>,
     /// Location, e.g. `lab`, `route_1`.
     pub location: Option<String>,
@@ -59,7 +61,10 @@ impl SessionInput {
             f.condition = text_field("condition", &v, 0, 64)?;
         }
         if let Some(v) = self.posture {
-            f.posture = text_field("posture", &v, 0, 64)?;
+            f.posture = crate::placement::Posture::parse(&v)
+                .map_err(|m| ApiError::validation("posture", m))?
+                .map_or("", |p| p.as_str())
+                .to_string();
         }
         if let Some(v) = self.location {
             f.location = text_field("location", &v, 0, 200)?;

@@ -22,14 +22,39 @@ use crate::state::AppState;
 
 /// Routes of this module.
 pub fn router() -> OpenApiRouter<AppState> {
-    OpenApiRouter::new().routes(routes!(get_stream, update_stream, delete_stream))
+    OpenApiRouter::new()
+        .routes(routes!(get_stream, update_stream, delete_stream))
+        .routes(routes!(list_placements))
+}
+
+/// The placements a stream can have and the postures a session can have.
+#[derive(Debug, serde::Serialize, ToSchema)]
+pub struct PlacementList {
+    /// Every placement: name, role (`source`: the exposure; `body`: transmission),
+    /// the exposure kind its analyses default to, older names accepted for it.
+    pub placements: Vec<crate::placement::Placement>,
+    /// Every posture (or empty: not recorded).
+    pub postures: Vec<crate::placement::Posture>,
+}
+
+/// The closed set of placements, each with its role and default exposure kind, and
+/// the postures: what `placement` and `posture` accept.
+#[utoipa::path(get, path = "/api/v1/placements", tag = "streams",
+    responses((status = 200, body = PlacementList), (status = 401, body = Problem)))]
+async fn list_placements(_principal: Principal) -> Json<PlacementList> {
+    Json(PlacementList {
+        placements: crate::placement::PLACEMENTS.to_vec(),
+        postures: crate::placement::Posture::ALL.to_vec(),
+    })
 }
 
 /// A stream's fields; on create `placement` and `sample_rate_hz` are required.
 #[derive(Debug, Default, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StreamInput {
-    /// Where the sensor sits: a lowercase slug, e.g. `drill`, `elbow`, `knee`, `scooter`.
+    /// Where the sensor sits, one of `GET /placements` (a source: `handle`, `seat`,
+    /// `floor`, `deck`, `platform`; or on the body: `hand`, `wrist`, `elbow`, `knee` …);
+    /// the older names (`drill`, `scooter` …) are accepted and stored as theirs.
     pub placement: Option<String>,
     /// The registered sensor used.
     pub sensor_id: Option<i64>,
@@ -69,16 +94,9 @@ impl StreamInput {
         };
         if let Some(p) = self.placement {
             let p = text_field("placement", &p, 1, 32)?;
-            if !p
-                .chars()
-                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_' || c == '-')
-            {
-                return Err(ApiError::validation(
-                    "placement",
-                    "a lowercase slug: letters, digits, '_' or '-'",
-                ));
-            }
-            f.placement = p;
+            let placement = crate::placement::Placement::parse(&p)
+                .map_err(|m| ApiError::validation("placement", m))?;
+            f.placement = placement.name.to_string();
         }
         if let Some(id) = self.sensor_id {
             if db::sensors::get(&state.db, id).await?.is_none() {

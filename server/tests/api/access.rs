@@ -18,6 +18,19 @@ enum Who {
     Expired,
 }
 
+/// A placement of its own for each writer's stream (one stream per placement).
+fn placement_of(who: &str) -> &'static str {
+    match who {
+        "Admin" => "wrist",
+        "Researcher" => "hand",
+        "Student" => "forearm",
+        "Outsider" => "shoulder",
+        "Anonymous" => "hip",
+        "Revoked" => "head",
+        _ => "back",
+    }
+}
+
 const EVERYONE: [Who; 7] = [
     Who::Admin,
     Who::Researcher,
@@ -267,7 +280,7 @@ async fn role_route_study_matrix(app: TestApp) {
         (
             Method::POST,
             format!("/api/v1/sessions/{session_id}/streams"),
-            |w| Some(json!({"placement": w.to_lowercase(), "sample_rate_hz": 100})),
+            |w| Some(json!({"placement": placement_of(w), "sample_rate_hz": 100})),
             true,
         ),
         (

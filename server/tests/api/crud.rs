@@ -117,11 +117,34 @@ async fn studies_members_subjects_sessions_streams(app: TestApp) {
             Some(&researcher),
             Method::POST,
             "/api/v1/sessions",
-            Some(json!({"subject_id": subject_id, "activity": "drill", "condition": "empty", "posture": "elbow_90",
-                        "started_at": "2024-03-01T10:00:00Z"})),
+            Some(
+                json!({"subject_id": subject_id, "activity": "drill", "condition": "empty_elbow_90",
+                        "posture": "elbow_90", "started_at": "2024-03-01T10:00:00Z"}),
+            ),
+        )
+        .await;
+    // A joint angle is not a posture: refused, naming the field and the postures.
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{session}");
+    assert_eq!(session["field"], "posture");
+    assert!(
+        session["detail"]
+            .as_str()
+            .unwrap()
+            .contains("standing, seated, recumbent")
+    );
+    let (s, session) = app
+        .call(
+            Some(&researcher),
+            Method::POST,
+            "/api/v1/sessions",
+            Some(
+                json!({"subject_id": subject_id, "activity": "drill", "condition": "empty_elbow_90",
+                        "posture": "Sitting", "started_at": "2024-03-01T10:00:00Z"}),
+            ),
         )
         .await;
     assert_eq!(s, StatusCode::CREATED, "{session}");
+    assert_eq!(session["posture"], "seated");
     let session_id = session["id"].as_i64().unwrap();
     assert_eq!(session["study_id"], study_id);
     let (s, stream) = app
@@ -144,6 +167,35 @@ async fn studies_members_subjects_sessions_streams(app: TestApp) {
         )
         .await;
     assert_eq!(s, StatusCode::CONFLICT, "one stream per placement");
+    // Placements are a closed set: the older names are stored as theirs, others refused.
+    for (given, stored) in [("drill", "handle"), ("scooter", "deck")] {
+        let (s, stream) = app
+            .call(
+                Some(&researcher),
+                Method::POST,
+                &format!("/api/v1/sessions/{session_id}/streams"),
+                Some(json!({"placement": given, "sample_rate_hz": 400})),
+            )
+            .await;
+        assert_eq!(s, StatusCode::CREATED, "{stream}");
+        assert_eq!(stream["placement"], stored);
+    }
+    let (s, problem) = app
+        .call(
+            Some(&researcher),
+            Method::POST,
+            &format!("/api/v1/sessions/{session_id}/streams"),
+            Some(json!({"placement": "elbow_left", "sample_rate_hz": 400})),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{problem}");
+    assert_eq!(problem["field"], "placement");
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("handle, seat, floor, deck")
+    );
     let (s, patched) = app
         .call(
             Some(&researcher),
@@ -163,7 +215,8 @@ async fn studies_members_subjects_sessions_streams(app: TestApp) {
         )
         .await;
     assert_eq!(s, StatusCode::OK);
-    assert_eq!(streams.as_array().unwrap().len(), 1);
+    // The elbow, and the handle and deck created under their older names.
+    assert_eq!(streams.as_array().unwrap().len(), 3);
 
     // Export holds everything about the subject.
     let (s, export) = app

@@ -10,6 +10,7 @@ mod exporters;
 mod helpers;
 mod ingest;
 mod openapi;
+mod placements;
 mod replicas;
 mod reports;
 mod samples;

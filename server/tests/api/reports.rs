@@ -42,7 +42,7 @@ async fn drill_session(app: &TestApp) -> Fixture {
             &admin,
             "/api/v1/sessions",
             json!({"subject_id": subject_id, "activity": "drill", "condition": "concrete",
-                   "posture": "elbow_90", "notes": format!("operator {}", PERSONAL[0])}),
+                   "posture": "standing", "notes": format!("operator {}", PERSONAL[0])}),
         )
         .await;
     let sensor_id = app

@@ -20,7 +20,7 @@ export async function view(id) {
       <a class="button" href="#/sessions/${id}/live">Live view</a>
       <a class="button secondary" id="report-pdf" href="/api/v1/sessions/${id}/report?format=pdf" download="session-${id}.pdf">Download PDF report</a>
       <a class="button secondary" href="/api/v1/sessions/${id}/report?format=html" target="_blank" rel="noopener">HTML report</a>
-      <label>Exposure <select id="kind"><option value="hand-arm">hand-arm (ISO 5349)</option><option value="whole-body">whole-body (ISO 2631)</option></select></label>
+      <label>Exposure <select id="kind"><option value="">by placement (a handle hand-arm; a seat, floor or deck whole-body)</option><option value="hand-arm">hand-arm (ISO 5349)</option><option value="whole-body">whole-body (ISO 2631)</option></select></label>
       <label>Daily duration (h) <input id="exposure-hours" type="number" min="0.01" max="24" step="0.25" value="8" class="short"></label>
       <label>MTVV <select id="running-rms"><option value="linear">linear 1 s window</option><option value="exponential">exponential τ = 1 s ("slow")</option></select></label>
     </div>
@@ -61,7 +61,16 @@ export async function view(id) {
     bands(st, section);
   }
   const refresh = () => cards.forEach(([st, el]) => exposure(st, el));
-  main.querySelector('#kind').addEventListener('change', refresh);
+  main.querySelector('#kind').addEventListener('change', () => {
+    refresh();
+    const kind = document.getElementById('kind').value;
+    for (const a of main.querySelectorAll('a[href*="/report?"]')) {
+      const url = new URL(a.getAttribute('href'), location.origin);
+      if (kind) url.searchParams.set('kind', kind);
+      else url.searchParams.delete('kind');
+      a.setAttribute('href', url.pathname + url.search);
+    }
+  });
   main.querySelector('#exposure-hours').addEventListener('change', refresh);
   main.querySelector('#running-rms').addEventListener('change', () => {
     refresh();
@@ -81,17 +90,21 @@ export async function view(id) {
 }
 
 async function exposure(st, el) {
-  const kind = document.getElementById('kind').value;
+  const asked = document.getElementById('kind').value;
   const h = Number(document.getElementById('exposure-hours').value) || 8;
   const running = document.getElementById('running-rms').value;
   el.innerHTML = '<p class="pending">computing exposure…</p>';
   try {
-    const e = await api('GET', `/streams/${st.id}/exposure${qs({ kind, exposure_hours: h, running_rms: running })}`);
+    const e = await api('GET', `/streams/${st.id}/exposure${qs({ kind: asked || undefined, exposure_hours: h, running_rms: running })}`);
+    // Without a choice the server takes the placement's kind; the document says which.
+    const kind = e.kind;
+    const onBody = e.warnings?.some((w) => w.code === 'body_placement');
     const segs = e.segments ?? [];
     const d = e.daily ?? {};
     const value = kind === 'hand-arm' ? `a_hv ${num(e.a_hv_m_s2)} m/s²` : `a_w ${num(Math.max(...['x', 'y', 'z'].map((a) => (e.axes?.[a]?.weighted_rms_m_s2 ?? 0) * (e.axes?.[a]?.k ?? 1))))} m/s²`;
     const [eav, elv] = VALUES[kind];
-    el.innerHTML = `<h4>Exposure (${esc(kind)})</h4>
+    el.innerHTML = `<h4>${onBody ? 'Transmitted vibration' : 'Exposure'} (${esc(kind)})</h4>
+      ${onBody ? `<p class="hint">On the body (${esc(st.placement)}): what the body transmits here, not an exposure; the A(8) below is for comparison only.</p>` : ''}
       ${light(d.status, `A(8) ${num(d.a8_m_s2)} m/s²`)}
       <table class="kv"><tbody>
         <tr><th scope="row">${kind === 'hand-arm' ? 'Vibration total value' : 'Highest weighted axis'}</th><td>${value}</td></tr>

@@ -61,14 +61,13 @@ export async function create() {
         <label>Subject <select name="subject_id" required>${options(subjects, (s) => s.id, (s) => `${s.code} (${studies[s.study_id] ?? s.study_id})`, hashParams().get('subject_id'))}</select></label>
         <label>Activity <input name="activity" required list="activities" placeholder="drill"></label>
         <label>Condition <input name="condition" list="conditions" placeholder="empty"></label>
-        <label>Posture <input name="posture" list="postures" placeholder="elbow_90"></label>
+        <label>Posture <select name="posture"><option value="">not recorded</option><option value="standing">standing</option><option value="seated">seated</option><option value="recumbent">recumbent (no whole-body health guidance)</option></select></label>
         <label>Location <input name="location" placeholder="lab"></label>
         <label>Started at <input name="started_at" type="datetime-local" value="${now}"></label>
       </div>
       <label>Equipment and notes <textarea name="notes" rows="2" placeholder="drill model, bit, sensor mounting"></textarea></label>
       <datalist id="activities"><option value="drill"><option value="scooter"><option value="grinder"></datalist>
-      <datalist id="conditions"><option value="empty"><option value="wood"><option value="concrete"><option value="with_damping"></datalist>
-      <datalist id="postures"><option value="elbow_90"><option value="elbow_180"><option value="standing"><option value="seated"></datalist>
+      <datalist id="conditions"><option value="empty"><option value="wood"><option value="concrete"><option value="with_damping"><option value="wood_elbow_90"><option value="concrete_elbow_180"></datalist>
       <button type="submit">Create session</button>
       <p id="session-error" hidden></p>
     </form>`,

@@ -4,13 +4,29 @@
 import { api, upload, qs } from '../api.js';
 import { page, esc, num, showError, showOk } from '../ui.js';
 
-const PLACEMENTS = ['drill', 'handle', 'hand', 'wrist', 'elbow', 'shoulder', 'knee', 'hip', 'seat', 'scooter', 'ankle'];
 const FORMATS = ['auto', 'adafruit_sensortest', 'serial_plotter', 'sparkfun_example', 'csv'];
 
-const guessPlacement = (name) => PLACEMENTS.find((p) => name.toLowerCase().includes(p)) ?? '';
+// The closed set of placements (GET /placements): a source measures the exposure,
+// a body placement what the body transmits. Filled when the page opens.
+let PLACEMENTS = [];
+
+/** The placement a file name mentions (its name or an older alias such as drill), or ''. */
+const guessPlacement = (name) => {
+  const lower = name.toLowerCase();
+  const hit = PLACEMENTS.find((p) => [p.name, ...p.aliases].some((n) => lower.includes(n)));
+  return hit?.name ?? '';
+};
+
+/** The closed set's name of what the user typed (an alias maps to its placement). */
+const canonical = (text) => {
+  const t = text.trim().toLowerCase();
+  return PLACEMENTS.find((p) => p.name === t || p.aliases.includes(t))?.name ?? t;
+};
 
 export async function view(id) {
-  const [session, streams] = await Promise.all([api('GET', `/sessions/${id}`), api('GET', `/sessions/${id}/streams`)]);
+  const [session, streams, known] = await Promise.all([
+    api('GET', `/sessions/${id}`), api('GET', `/sessions/${id}/streams`), api('GET', '/placements')]);
+  PLACEMENTS = known.placements;
   const main = page(
     `Upload captures: session #${session.id} (${session.activity})`,
     `<p><a href="#/sessions/${id}">← Back to the session</a></p>
@@ -60,7 +76,7 @@ function row(sessionId, file, streams) {
       <button type="button" class="commit" disabled>Commit</button>
       <button type="button" class="secondary discard">Remove</button>
     </form>
-    <datalist id="placements">${PLACEMENTS.map((p) => `<option value="${p}">`).join('')}</datalist>
+    <datalist id="placements">${PLACEMENTS.map((p) => `<option value="${p.name}">${p.role === 'source' ? 'source: the exposure' : 'on the body: transmission'}</option>`).join('')}</datalist>
     <progress max="1" value="0" aria-label="Upload progress of ${esc(file.name)}"></progress>
     <div class="summary" aria-live="polite"></div>`;
   const form = el.querySelector('form');
@@ -71,8 +87,10 @@ function row(sessionId, file, streams) {
   let created = false;
 
   const ensureStream = async (v) => {
-    if (stream && stream.placement === v.placement) return stream;
-    const existing = streams.find((s) => s.placement === v.placement);
+    // An older name (drill) is stored as its placement's (handle): compare those.
+    const name = canonical(v.placement);
+    if (stream && stream.placement === name) return stream;
+    const existing = streams.find((s) => s.placement === name);
     if (existing) {
       stream = existing;
       created = false;

@@ -1,0 +1,196 @@
+//! Placements with a role: the kind a stream's exposure defaults to, what a body
+//! placement's figures say, a session report's headline from its source placements
+//! only (the demo's scooter session: a standing rider, the deck whole-body); the
+//! migration of the older names and of postures that are not postures, on both
+//! backends.
+
+use reqwest::{Method, StatusCode};
+use serde_json::Value;
+
+use crate::helpers::TestApp;
+use crate::on_both_backends;
+
+async fn get(app: &TestApp, token: &str, path: &str) -> Value {
+    let (s, doc) = app.call(Some(token), Method::GET, path, None).await;
+    assert_eq!(s, StatusCode::OK, "{path}: {doc}");
+    doc
+}
+
+fn codes(doc: &Value) -> Vec<String> {
+    doc["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w["code"].as_str().unwrap().to_string())
+        .collect()
+}
+
+async fn the_placement_decides_what_a_stream_measures(app: TestApp) {
+    let admin = app.admin_token().await;
+    server::demo::load(&app.db).await.unwrap();
+    let known = get(&app, &admin, "/api/v1/placements").await;
+    let deck = known["placements"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "deck")
+        .unwrap();
+    assert_eq!(deck["role"], "source");
+    assert_eq!(deck["default_kind"], "whole-body");
+    assert_eq!(deck["aliases"][0], "scooter");
+
+    let sessions = get(&app, &admin, "/api/v1/sessions?activity=scooter&limit=1").await;
+    let session = &sessions["items"][0];
+    assert_eq!(session["posture"], "standing", "{session}");
+    let id = session["id"].as_i64().unwrap();
+    let streams = get(&app, &admin, &format!("/api/v1/sessions/{id}/streams")).await;
+    let at = |name: &str| {
+        streams
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["placement"] == name)
+            .unwrap_or_else(|| panic!("no {name} stream in {streams}"))["id"]
+            .as_i64()
+            .unwrap()
+    };
+    let (deck, knee) = (at("deck"), at("knee"));
+
+    // No kind asked: the deck is whole-body, its figures an exposure.
+    let exposure = get(&app, &admin, &format!("/api/v1/streams/{deck}/exposure")).await;
+    assert_eq!(exposure["kind"], "whole-body");
+    assert!(exposure["a_hv_m_s2"].is_null());
+    assert!(!codes(&exposure).contains(&"body_placement".to_string()));
+    // The knee measures transmission and says so; asked hand-arm, it still answers.
+    let knee_doc = get(&app, &admin, &format!("/api/v1/streams/{knee}/exposure")).await;
+    assert_eq!(knee_doc["kind"], "whole-body");
+    assert!(codes(&knee_doc).contains(&"body_placement".to_string()));
+    let asked = get(
+        &app,
+        &admin,
+        &format!("/api/v1/streams/{knee}/exposure?kind=hand-arm"),
+    )
+    .await;
+    assert_eq!(asked["kind"], "hand-arm");
+    assert!(codes(&asked).contains(&"body_placement".to_string()));
+
+    // The session report: whole-body, its headline the deck's A(8).
+    let report = get(
+        &app,
+        &admin,
+        &format!("/api/v1/sessions/{id}/report?format=json"),
+    )
+    .await;
+    assert_eq!(report["exposure_kind"], "whole-body", "{}", report["title"]);
+    assert!(
+        report["title"].as_str().unwrap().contains("hole-body"),
+        "{}",
+        report["title"]
+    );
+    let basis = report["summary"]["basis"].as_str().unwrap();
+    assert!(basis.contains(&format!("stream {deck} (deck)")), "{basis}");
+    let a8 = report["summary"]["a8"]["value"].as_f64().unwrap();
+    let deck_a8 = exposure["daily"]["a8_m_s2"].as_f64().unwrap();
+    assert!((a8 / deck_a8 - 1.0).abs() < 1e-9, "{a8} vs {deck_a8}");
+
+    // A drilling session: hand-arm by its handle, the headline the handle's even
+    // though the elbow and knee sensors are there too.
+    let drills = get(&app, &admin, "/api/v1/sessions?activity=drill&limit=1").await;
+    let drill = &drills["items"][0];
+    assert_eq!(drill["posture"], "standing");
+    assert!(
+        drill["condition"].as_str().unwrap().contains("_elbow_"),
+        "{drill}"
+    );
+    let did = drill["id"].as_i64().unwrap();
+    let report = get(
+        &app,
+        &admin,
+        &format!("/api/v1/sessions/{did}/report?format=json"),
+    )
+    .await;
+    assert_eq!(report["exposure_kind"], "hand-arm");
+    let basis = report["summary"]["basis"].as_str().unwrap();
+    assert!(basis.contains("(handle)"), "{basis}");
+}
+on_both_backends!(the_placement_decides_what_a_stream_measures);
+
+/// Migration 0007, run again over rows written the old way (it is idempotent).
+async fn older_names_are_migrated(app: TestApp) {
+    let admin = app.admin_token().await;
+    let session = app.new_session(&admin, "migration").await;
+    let other = app.new_session(&admin, "migration, both names").await;
+    let sql = [
+        format!(
+            "update sessions set posture = 'elbow_90', condition = 'wood' where id = {session}"
+        ),
+        format!("update sessions set posture = 'Sitting' where id = {other}"),
+    ];
+    let insert = |session: i64, placement: &str| {
+        format!(
+            "insert into streams (session_id, placement, sample_rate_hz, units, axis_orientation, \
+             created_at) values ({session}, '{placement}', 400, 'm_s2', '', '2024-01-01T00:00:00Z')"
+        )
+    };
+    let rows = [
+        insert(session, "drill"),
+        insert(session, "scooter"),
+        insert(other, "drill"),
+        insert(other, "handle"),
+    ];
+    let migration = include_str!("../../../migrations/sqlite/0007_placement_roles.sql");
+    assert_eq!(
+        migration,
+        include_str!("../../../migrations/postgres/0007_placement_roles.sql")
+    );
+    let statements: Vec<String> = sql.iter().chain(&rows).cloned().collect();
+    match &app.db {
+        server::db::Db::Sqlite(pool) => {
+            for s in &statements {
+                sqlx::query(sqlx::AssertSqlSafe(s.clone()))
+                    .execute(pool)
+                    .await
+                    .unwrap();
+            }
+            sqlx::raw_sql(sqlx::AssertSqlSafe(migration))
+                .execute(pool)
+                .await
+                .unwrap();
+        }
+        server::db::Db::Postgres(pool) => {
+            for s in &statements {
+                sqlx::query(sqlx::AssertSqlSafe(s.clone()))
+                    .execute(pool)
+                    .await
+                    .unwrap();
+            }
+            sqlx::raw_sql(sqlx::AssertSqlSafe(migration))
+                .execute(pool)
+                .await
+                .unwrap();
+        }
+    }
+    let placements = |doc: Value| -> Vec<String> {
+        let mut p: Vec<String> = doc
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s["placement"].as_str().unwrap().to_string())
+            .collect();
+        p.sort();
+        p
+    };
+    let streams = get(&app, &admin, &format!("/api/v1/sessions/{session}/streams")).await;
+    assert_eq!(placements(streams), ["deck", "handle"]);
+    // Both names in one session: the older one stays (read as its alias).
+    let streams = get(&app, &admin, &format!("/api/v1/sessions/{other}/streams")).await;
+    assert_eq!(placements(streams), ["drill", "handle"]);
+    let s = get(&app, &admin, &format!("/api/v1/sessions/{session}")).await;
+    assert_eq!(
+        (s["posture"].as_str(), s["condition"].as_str()),
+        (Some(""), Some("wood_elbow_90"))
+    );
+    let s = get(&app, &admin, &format!("/api/v1/sessions/{other}")).await;
+    assert_eq!(s["posture"], "seated");
+}
+on_both_backends!(older_names_are_migrated);
