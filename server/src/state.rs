@@ -26,6 +26,8 @@ pub struct AppState {
     pub live: Arc<crate::live::LiveHub>,
     /// Stores WebSocket ingest batches (grouped into shared transactions on SQLite).
     pub ingest_writer: Arc<crate::db::ingest_writer::IngestWriter>,
+    /// The stored analyses being computed, and how far they are.
+    pub progress: Arc<crate::analyses::progress::ProgressBoard>,
 }
 
 impl AppState {
@@ -40,6 +42,7 @@ impl AppState {
             login_limiter: Arc::new(crate::auth::LoginLimiter::default()),
             live: Arc::new(crate::live::LiveHub::default()),
             ingest_writer: Arc::default(),
+            progress: Arc::default(),
             dummy_hash: Arc::new(
                 crate::auth::hash_password(&crate::auth::generate_password()).unwrap_or_default(),
             ),

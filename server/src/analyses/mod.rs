@@ -16,6 +16,7 @@ use serde::Serialize;
 use crate::domain::Calibration;
 use crate::store::SampleBlock;
 
+pub mod progress;
 pub mod stored;
 
 /// Software version written into every stored result.

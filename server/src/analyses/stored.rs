@@ -63,6 +63,9 @@ pub struct StoredStream {
     kept_bytes: usize,
     /// Queries made to the database so far (pages and header pages).
     queries: std::sync::atomic::AtomicUsize,
+    /// Where the passes over the values count the samples they read
+    /// ([`super::progress`]).
+    progress: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
 }
 
 impl StoredStream {
@@ -94,7 +97,15 @@ impl StoredStream {
             page_chunks: PAGE_CHUNKS,
             kept_bytes: KEPT_BYTES,
             queries: Default::default(),
+            progress: None,
         }
+    }
+
+    /// The same stream, counting the samples its passes over the values read into
+    /// `read` (an analysis's [`super::progress::Tracker`]).
+    pub fn with_progress(mut self, read: std::sync::Arc<std::sync::atomic::AtomicU64>) -> Self {
+        self.progress = Some(read);
+        self
     }
 
     /// The same stream read `page_chunks` chunks per query, keeping at most
@@ -418,6 +429,7 @@ impl Replay for StoredStream {
         }
         // Chunks are read and decoded on a second thread while the analysis
         // consumes the previous ones.
+        let progress = self.progress.clone().filter(|_| columns == Columns::All);
         let (tx, rx) = std::sync::mpsc::sync_channel(BATCHES_AHEAD);
         let (visited, produced) = std::thread::scope(|scope| {
             let producer = scope.spawn(|| {
@@ -426,7 +438,12 @@ impl Replay for StoredStream {
                 result
             });
             let visited = rx.iter().try_for_each(|batch| {
-                batch?.iter().try_for_each(|decoded| match decoded {
+                let batch = batch?;
+                if let Some(read) = &progress {
+                    let samples: usize = batch.iter().map(Decoded::len).sum();
+                    read.fetch_add(samples as u64, std::sync::atomic::Ordering::Relaxed);
+                }
+                batch.iter().try_for_each(|decoded| match decoded {
                     Decoded::Times(t_s) => visit(Piece {
                         t_s,
                         axes: [&[], &[], &[]],
@@ -542,8 +559,16 @@ mod tests {
             let stored = || stored_stream(stream.id, content.chunks());
             let m = Measurement::new(block, None, Some(400.0), None).unwrap();
             let whole = exposure(&m, kind, 8.0, choices).unwrap();
-            let mut kept = stored();
+            let board = std::sync::Arc::new(crate::analyses::progress::ProgressBoard::default());
+            let tracker = board.start(stream.id, "exposure", 60_000);
+            let mut kept = stored().with_progress(tracker.counter());
             let from_kept = exposure_replay(&mut kept, 400.0, kind, 8.0, choices).unwrap();
+            // Its one pass over the values counted every sample it read.
+            let progress = board.of_stream(stream.id);
+            assert_eq!(progress[0].samples_read, 60_000);
+            assert_eq!(progress[0].fraction, 1.0);
+            drop(tracker);
+            assert!(board.of_stream(stream.id).is_empty());
             let pages = (content.chunks() as usize).div_ceil(PAGE_CHUNKS as usize);
             assert_eq!(
                 kept.queries(),

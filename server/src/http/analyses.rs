@@ -32,6 +32,7 @@ use crate::telemetry::Metrics;
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(stream_exposure))
+        .routes(routes!(stream_progress))
         .routes(routes!(stream_spectrum))
         .routes(routes!(stream_third_octave))
         .routes(routes!(session_transmissibility))
@@ -139,10 +140,23 @@ where
         + Send
         + 'static,
 {
-    let mut source = samples.replay(state, stream, range_m_s2);
+    let source = samples.replay(state, stream, range_m_s2);
     let nominal = stream.sample_rate_hz;
     stored_or_computed(state, stream, samples, kind, &parameters, async move {
-        state.run_cpu(move || compute(&mut source, nominal)).await?
+        // Listed by GET /streams/{id}/progress from now until it is computed.
+        let tracker = state.progress.start(
+            stream.id,
+            kind,
+            u64::try_from(stream.sample_count).unwrap_or(0),
+        );
+        let mut source = source.with_progress(tracker.counter());
+        state
+            .run_cpu(move || {
+                let result = compute(&mut source, nominal);
+                drop(tracker);
+                result
+            })
+            .await?
     })
     .await
 }
@@ -283,6 +297,32 @@ pub(crate) fn add_placement_warnings(
             warnings.push(json!(warning));
         }
     }
+}
+
+/// The analyses of a stream being computed now.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct StreamProgress {
+    /// The stream.
+    pub stream_id: i64,
+    /// Each analysis computing, oldest first (empty when none is).
+    pub running: Vec<crate::analyses::progress::Progress>,
+}
+
+/// How far the analyses of a stream being computed are (an exposure, spectrum or
+/// report of a long stream takes seconds): poll it while waiting for the answer.
+#[utoipa::path(get, path = "/api/v1/streams/{id}/progress", tag = "analyses",
+    params(("id" = i64, Path, description = "Stream id")),
+    responses((status = 200, body = StreamProgress), (status = 404, body = Problem)))]
+async fn stream_progress(
+    State(state): State<AppState>,
+    principal: Principal,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<StreamProgress>> {
+    let stream = authorized_stream(&state, &principal, id, Need::Read).await?;
+    Ok(Json(StreamProgress {
+        stream_id: stream.id,
+        running: state.progress.of_stream(stream.id),
+    }))
 }
 
 /// `exclude_start_s`: finite and ≥ 0, default 0.

@@ -194,3 +194,24 @@ async fn older_names_are_migrated(app: TestApp) {
     assert_eq!(s["posture"], "seated");
 }
 on_both_backends!(older_names_are_migrated);
+
+/// `GET /streams/{id}/progress`: nothing running on an idle stream (what runs is
+/// counted in `analyses::stored`'s tests), 404 for a stream the caller cannot see.
+async fn progress_of_an_idle_stream(app: TestApp) {
+    let admin = app.admin_token().await;
+    let stream = app.new_stream(&admin, "elbow", 400.0).await;
+    let doc = get(&app, &admin, &format!("/api/v1/streams/{stream}/progress")).await;
+    assert_eq!(doc["stream_id"], stream);
+    assert_eq!(doc["running"], serde_json::json!([]));
+    let (_, student) = app.user_with_token(&admin, "outsider", "student").await;
+    let (s, _) = app
+        .call(
+            Some(&student),
+            Method::GET,
+            &format!("/api/v1/streams/{stream}/progress"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::NOT_FOUND);
+}
+on_both_backends!(progress_of_an_idle_stream);

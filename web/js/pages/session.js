@@ -94,8 +94,11 @@ async function exposure(st, el) {
   const h = Number(document.getElementById('exposure-hours').value) || 8;
   const running = document.getElementById('running-rms').value;
   el.innerHTML = '<p class="pending">computing exposure…</p>';
+  // A long stream takes seconds: show how far the server is while waiting.
+  const poll = setInterval(() => showProgress(st, el, 'exposure'), 500);
   try {
     const e = await api('GET', `/streams/${st.id}/exposure${qs({ kind: asked || undefined, exposure_hours: h, running_rms: running })}`);
+    clearInterval(poll);
     // Without a choice the server takes the placement's kind; the document says which.
     const kind = e.kind;
     const onBody = e.warnings?.some((w) => w.code === 'body_placement');
@@ -117,7 +120,22 @@ async function exposure(st, el) {
       </tbody></table>
       ${e.warnings?.length ? `<details><summary>${e.warnings.length} warning${e.warnings.length === 1 ? '' : 's'}</summary><ul>${e.warnings.map((w) => `<li>${esc(w.message)}</li>`).join('')}</ul></details>` : '<p class="hint">No warnings.</p>'}`;
   } catch (err) {
+    clearInterval(poll);
     showError(el, err);
+  }
+}
+
+/** While `el` still waits for `analysis` of stream `st`: its progress (GET /streams/{id}/progress). */
+async function showProgress(st, el, analysis) {
+  try {
+    const p = await api('GET', `/streams/${st.id}/progress`);
+    const r = p.running.find((x) => x.analysis === analysis);
+    const pending = el.querySelector('.pending');
+    if (!r || !pending) return;
+    pending.innerHTML = `computing ${esc(analysis)}… <progress max="1" value="${r.fraction}" aria-label="Progress of the ${esc(analysis)}"></progress>
+      ${num(100 * r.fraction, 0)} % of ${r.samples_per_pass.toLocaleString()} samples, ${num(r.elapsed_s, 1)} s`;
+  } catch {
+    // The answer itself reports any failure.
   }
 }
 
