@@ -757,6 +757,9 @@ impl Parser {
         // A parser that has read a CSV's first rows (an upload's earlier batches) goes
         // straight to the threads.
         let head_read = self.plain_rows.is_none() || !self.splitter.at_line_start();
+        // Lines the head holds (the splitter counts every line of the capture so far:
+        // an upload's later batches have read millions before this one).
+        let lines_before = self.splitter.lines();
         if head_read {
             let read = read_up_to(&mut reader, &mut head)?;
             self.feed(&head[..read]);
@@ -780,7 +783,8 @@ impl Parser {
         // As many rows again as the head's lines per byte promise: no regrowth.
         if let Some(len) = expected_len.filter(|_| head_read) {
             let body = len.saturating_sub(head.len() as u64) as f64;
-            let rows = (body * self.splitter.lines() as f64 / head.len() as f64) as usize;
+            let head_lines = self.splitter.lines().saturating_sub(lines_before);
+            let rows = (body * head_lines as f64 / head.len() as f64) as usize;
             self.reserve(rows + rows / 16);
         }
         std::thread::scope(|scope| {

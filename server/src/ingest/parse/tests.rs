@@ -726,6 +726,36 @@ fn parallel_reading_takes_blocks_without_line_feeds() {
     assert_eq!(parser.finish(), one, "in batches");
 }
 
+/// An upload's later batches, each cut inside a line, size the sample columns from
+/// the rows of their own head, not from every line read before them (an 8-hour
+/// capture's batch asked for 25 GB and aborted the server).
+#[test]
+fn a_later_batch_reserves_room_for_its_own_rows() {
+    let mut csv = String::from("t_s,x_m_s2,y_m_s2,z_m_s2\n");
+    for i in 0..400_000 {
+        csv += &format!(
+            "{},{},0.5,-0.25\n",
+            i as f64 / 1000.0,
+            (i % 7) as f64 * 0.125
+        );
+    }
+    let bytes = csv.as_bytes();
+    let batch_len = 1_000_003;
+    let rows_per_batch = batch_len / 20;
+    let mut parser = Parser::new(ParseOptions::default());
+    let mut most = 0;
+    for batch in bytes.chunks(batch_len) {
+        parser.feed_in_parallel(batch, 2);
+        most = most.max(parser.samples.x_m_s2.capacity());
+        while parser.take_timed(4096).is_some() {}
+    }
+    assert_eq!(parser.finish().accepted, 400_000);
+    assert!(
+        most < 4 * rows_per_batch,
+        "a column reserved {most} samples for batches of about {rows_per_batch} rows"
+    );
+}
+
 /// A reader that returns at most `piece` bytes per call.
 struct Trickle<'a> {
     bytes: &'a [u8],
