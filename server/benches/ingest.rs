@@ -309,18 +309,19 @@ impl Bench {
         let subject = self
             .create("/api/v1/subjects", json!({"study_id": study, "code": "A"}))
             .await;
-        let session = self
-            .create(
-                "/api/v1/sessions",
-                json!({"subject_id": subject, "activity": "drill"}),
-            )
-            .await;
         let mut ids = Vec::with_capacity(count);
-        for i in 0..count {
+        for _ in 0..count {
+            // One stream per placement and session: a session of its own each.
+            let session = self
+                .create(
+                    "/api/v1/sessions",
+                    json!({"subject_id": subject, "activity": "drill"}),
+                )
+                .await;
             ids.push(
                 self.create(
                     &format!("/api/v1/sessions/{session}/streams"),
-                    json!({"placement": format!("s{i}"), "sample_rate_hz": RATE_HZ}),
+                    json!({"placement": "handle", "sample_rate_hz": RATE_HZ}),
                 )
                 .await,
             );

@@ -17,6 +17,7 @@ use crate::domain::Calibration;
 use crate::store::SampleBlock;
 
 pub mod progress;
+pub mod service;
 pub mod stored;
 
 /// Software version written into every stored result.

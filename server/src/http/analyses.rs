@@ -1,8 +1,8 @@
 //! Analyses of stored streams (exposure, spectrum, one-third-octave bands,
-//! transmissibility) and the daily exposure builder. Results are stored with their
-//! parameters, input hash and software version and served from there when asked again.
-
-use std::sync::Arc;
+//! transmissibility, progress) and the daily exposure builder: the handlers extract
+//! their parameters and call the stored-analysis service ([`crate::analyses::service`]),
+//! which stores each result with its parameters, input hash and software version and
+//! serves it from there when asked again.
 
 use analysis::exposure::{ExposureKind, RunningRms, Task};
 use axum::Json;
@@ -15,18 +15,17 @@ use utoipa_axum::routes;
 
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
-use super::samples::sample_error;
 use super::sessions::authorized_session;
 use super::streams::authorized_stream;
-use crate::analyses::{self, ExposureChoices, Measurement, SOFTWARE_VERSION};
+use crate::analyses::service::{
+    StreamSamples, add_placement_warnings, cached_replay, exposure_defaults, exposure_document,
+    stored_plan, to_value,
+};
+use crate::analyses::{self, ExposureChoices};
 use crate::auth::Principal;
 use crate::auth::access::Need;
-use crate::db::{self, analyses::AnalysisKey, samples::StoredChunk, streams::Stream};
-use crate::domain::Calibration;
-use crate::samples;
+use crate::db::{self, streams::Stream};
 use crate::state::AppState;
-use crate::store::ContentDigest;
-use crate::telemetry::Metrics;
 
 /// Routes of this module.
 pub fn router() -> OpenApiRouter<AppState> {
@@ -37,189 +36,6 @@ pub fn router() -> OpenApiRouter<AppState> {
         .routes(routes!(stream_third_octave))
         .routes(routes!(session_transmissibility))
         .routes(routes!(daily_exposure))
-}
-
-/// A stream's stored samples as the analyses read them: their identity (the content
-/// digest kept at ingest and the calibration snapshot, hashed into the key under which
-/// results are stored) and, once a result must be computed, the chunks it covers, read
-/// from the database once per request however many analyses use them.
-#[derive(Clone)]
-pub(crate) struct StreamSamples {
-    stream_id: i64,
-    content: ContentDigest,
-    chunks: Option<Arc<Vec<StoredChunk>>>,
-    calibration: Option<Calibration>,
-    pub(crate) input_hash: String,
-}
-
-impl StreamSamples {
-    /// The stream's identity for the cache: its content digest (kept at ingest, one row
-    /// read) and calibration. The chunks are read by [`StreamSamples::fetch`], on a miss.
-    pub(crate) async fn load(state: &AppState, stream: &Stream) -> ApiResult<Self> {
-        let (content, chunks) = db::streams::content(&state.db, stream.id).await?;
-        let calibration = stream.calibration.as_ref().map(|j| j.0.clone());
-        let input_hash = samples::input_hash(&content, calibration.as_ref());
-        Ok(Self {
-            stream_id: stream.id,
-            content,
-            chunks: chunks.map(Arc::new),
-            calibration,
-            input_hash,
-        })
-    }
-
-    /// Reads the chunks the identity covers (no more: those appended since belong to
-    /// the next identity), unless they were read already.
-    pub(crate) async fn fetch(&mut self, state: &AppState) -> ApiResult<()> {
-        if self.chunks.is_none() {
-            let chunks =
-                db::samples::chunk_range(&state.db, self.stream_id, 0, self.content.chunks())
-                    .await?;
-            self.chunks = Some(Arc::new(chunks));
-        }
-        Ok(())
-    }
-
-    /// The chunks the identity covers, to be read piece by piece by a streaming
-    /// analysis on the CPU pool (clipping counted against `range_m_s2`).
-    pub(crate) fn replay(
-        &self,
-        state: &AppState,
-        stream: &Stream,
-        range_m_s2: Option<f64>,
-    ) -> crate::analyses::stored::StoredStream {
-        crate::analyses::stored::StoredStream::new(
-            state.db.clone(),
-            tokio::runtime::Handle::current(),
-            self.stream_id,
-            self.content.chunks(),
-            usize::try_from(stream.sample_count).unwrap_or(0),
-            self.calibration.clone(),
-            range_m_s2,
-        )
-    }
-
-    /// The samples decoded, segmented, checked for clipping against `range_m_s2`
-    /// (raw values) and calibrated: CPU work, for the CPU pool, after
-    /// [`StreamSamples::fetch`].
-    pub(crate) fn measurement(
-        &self,
-        nominal_hz: f64,
-        range_m_s2: Option<f64>,
-    ) -> ApiResult<Measurement> {
-        let chunks = self
-            .chunks
-            .as_ref()
-            .ok_or_else(|| ApiError::internal("stream samples used before they were fetched"))?;
-        let block = samples::decode(chunks).map_err(sample_error)?;
-        Measurement::new(
-            block,
-            self.calibration.as_ref(),
-            Some(nominal_hz),
-            range_m_s2,
-        )
-        .map_err(stored_data_error)
-    }
-}
-
-/// Answers the stored result of analysis `kind` with `parameters` on these samples,
-/// or runs `compute` on the CPU pool and stores its result. `compute` gets the
-/// stored chunks as a [`crate::analyses::stored::StoredStream`] (clipping counted
-/// against `range_m_s2`), read piece by piece: never the whole stream.
-pub(crate) async fn cached_replay<F>(
-    state: &AppState,
-    stream: &Stream,
-    samples: &StreamSamples,
-    kind: &str,
-    parameters: Value,
-    range_m_s2: Option<f64>,
-    compute: F,
-) -> ApiResult<Value>
-where
-    F: FnOnce(&mut crate::analyses::stored::StoredStream, f64) -> Result<Value, ApiError>
-        + Send
-        + 'static,
-{
-    let source = samples.replay(state, stream, range_m_s2);
-    let nominal = stream.sample_rate_hz;
-    stored_or_computed(state, stream, samples, kind, &parameters, async move {
-        // Listed by GET /streams/{id}/progress from now until it is computed.
-        let tracker = state.progress.start(
-            stream.id,
-            kind,
-            u64::try_from(stream.sample_count).unwrap_or(0),
-        );
-        let mut source = source.with_progress(tracker.counter());
-        state
-            .run_cpu(move || {
-                let result = compute(&mut source, nominal);
-                drop(tracker);
-                result
-            })
-            .await?
-    })
-    .await
-}
-
-/// The stored result under the key of (`kind`, `parameters`, the samples'
-/// identity), else `compute`'s, stored under it.
-async fn stored_or_computed(
-    state: &AppState,
-    stream: &Stream,
-    samples: &StreamSamples,
-    kind: &str,
-    parameters: &Value,
-    compute: impl std::future::Future<Output = ApiResult<Value>>,
-) -> ApiResult<Value> {
-    let key = AnalysisKey {
-        stream_id: Some(stream.id),
-        session_id: None,
-        kind,
-        parameters,
-        input_hash: &samples.input_hash,
-        software_version: SOFTWARE_VERSION,
-    };
-    if let Some(stored) = db::analyses::find(&state.db, &key.cache_key()).await? {
-        return Ok(stored);
-    }
-    if stream.sample_count == 0 {
-        return Err(ApiError::validation(
-            "id",
-            "the stream holds no samples yet",
-        ));
-    }
-    let result = compute.await?;
-    Metrics::add(&state.metrics.analyses_computed, 1);
-    db::analyses::store(&state.db, &key, &result).await?;
-    Ok(result)
-}
-
-/// The segments of a stored stream read piece by piece.
-pub(crate) fn stored_plan(
-    source: &mut crate::analyses::stored::StoredStream,
-    nominal_hz: f64,
-) -> ApiResult<analysis::timebase::SegmentPlan> {
-    analyses::plan_of(source, nominal_hz).map_err(plan_error)
-}
-
-/// A stored stream whose times cannot be planned is a failure of stored data; an
-/// analysis that rejects its parameters is the request's.
-pub(crate) fn plan_error(e: analyses::PlanError) -> ApiError {
-    match e {
-        analyses::PlanError::Plan(e) => stored_data_error(e),
-        analyses::PlanError::Analysis(e) => e.into(),
-    }
-}
-
-/// Samples that were stored but cannot be analysed (frozen or non-finite times) are a
-/// failure of stored data, not of the request: 500, the cause logged.
-pub(crate) fn stored_data_error(e: analysis::Error) -> ApiError {
-    tracing::error!(error = %e, "stored samples cannot be analysed");
-    ApiError::internal(e)
-}
-
-pub(crate) fn to_value(v: impl Serialize) -> Result<Value, ApiError> {
-    serde_json::to_value(v).map_err(ApiError::internal)
 }
 
 /// Exposure parameters.
@@ -269,36 +85,6 @@ async fn stream_exposure(
     Ok(Json(doc))
 }
 
-/// What an exposure of `stream` defaults to and must say, from its placement and
-/// its session's posture ([`crate::placement::exposure_defaults`]).
-pub(crate) async fn exposure_defaults(
-    state: &AppState,
-    stream: &Stream,
-) -> ApiResult<crate::placement::ExposureDefaults> {
-    let posture = db::sessions::get(&state.db, stream.session_id)
-        .await?
-        .map(|s| s.posture)
-        .unwrap_or_default();
-    Ok(crate::placement::exposure_defaults(
-        &stream.placement,
-        &posture,
-    ))
-}
-
-/// Appends the placement's and posture's warnings to an exposure document (after
-/// the stored analysis: they follow the stream's placement, not its samples).
-pub(crate) fn add_placement_warnings(
-    doc: &mut Value,
-    defaults: &crate::placement::ExposureDefaults,
-    kind: ExposureKind,
-) {
-    if let Some(warnings) = doc["warnings"].as_array_mut() {
-        for warning in defaults.warnings_for(kind) {
-            warnings.push(json!(warning));
-        }
-    }
-}
-
 /// The analyses of a stream being computed now.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct StreamProgress {
@@ -335,43 +121,6 @@ pub(crate) fn check_exclude_start(value: Option<f64>) -> ApiResult<f64> {
             format!("must be a number of seconds between 0 and 3600, got {s}"),
         )),
     }
-}
-
-/// The stored or computed exposure document of a stream; clipping is checked against
-/// the range of the stream's sensor when one is registered.
-pub(crate) async fn exposure_document(
-    state: &AppState,
-    stream: &Stream,
-    samples: &StreamSamples,
-    kind: ExposureKind,
-    hours: f64,
-    choices: ExposureChoices,
-) -> ApiResult<Value> {
-    let range = match stream.sensor_id {
-        Some(sid) => db::sensors::get(&state.db, sid)
-            .await?
-            .map(|s| s.range_g * analysis::units::STANDARD_GRAVITY_M_S2),
-        None => None,
-    };
-    let parameters = json!({
-        "kind": kind, "exposure_hours": hours, "running_rms": choices.running_rms,
-        "exclude_start_s": choices.exclude_start_s, "range_m_s2": range,
-    });
-    cached_replay(
-        state,
-        stream,
-        samples,
-        "exposure",
-        parameters,
-        range,
-        move |source, nominal_hz| {
-            to_value(
-                analyses::exposure_replay(source, nominal_hz, kind, hours, choices)
-                    .map_err(plan_error)?,
-            )
-        },
-    )
-    .await
 }
 
 /// Spectrum parameters.

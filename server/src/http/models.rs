@@ -10,9 +10,9 @@ use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::analyses::StreamSamples;
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppJson;
+use crate::analyses::service::StreamSamples;
 use crate::auth::Principal;
 use crate::db::{self, analyses::AnalysisKey};
 use crate::state::AppState;
@@ -264,7 +264,7 @@ async fn compare_model(
             };
             let built = req.model.build()?;
             let solution = modal::solve(&built.model)?;
-            let record = out_measured.longest_record().map_err(crate::http::analyses::stored_data_error)?;
+            let record = out_measured.longest_record().map_err(crate::analyses::service::stored_data_error)?;
             let rate = record.sample_rate.hz();
             let samples = record.axes()[axis].to_vec();
             let n = samples.len();

@@ -14,13 +14,14 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 use vibrolab_reports::ReportDocument;
 
-use super::analyses::{self as stored, DailyTask, StreamSamples};
+use super::analyses::{self as stored, DailyTask};
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
 use super::models::MODEL_COMPARISON;
 use super::sessions::authorized_session;
 use super::subjects::authorized_subject;
 use crate::analyses;
+use crate::analyses::service::{self, StreamSamples};
 use crate::auth::Principal;
 use crate::auth::access::Need;
 use crate::db::{self, streams::Stream};
@@ -220,15 +221,15 @@ async fn stream_inputs(
         running_rms: running,
         ..Default::default()
     };
-    let value = stored::exposure_document(state, &stream, &samples, kind, hours, choices).await?;
+    let value = service::exposure_document(state, &stream, &samples, kind, hours, choices).await?;
     let mut exposure: ExposureAssessment =
         serde_json::from_value(value).map_err(ApiError::internal)?;
-    let defaults = stored::exposure_defaults(state, &stream).await?;
+    let defaults = service::exposure_defaults(state, &stream).await?;
     exposure.warnings.extend(defaults.warnings_for(kind));
     let (spectrum, third_octave) = match stored::segment_len(None, &stream) {
         Ok(len) => {
             let peaks = 5usize;
-            let spectrum = stored::cached_replay(
+            let spectrum = service::cached_replay(
                 state,
                 &stream,
                 &samples,
@@ -236,13 +237,13 @@ async fn stream_inputs(
                 json!({"segment_len": len, "peaks": peaks}),
                 None,
                 move |source, nominal_hz| {
-                    let plan = stored::stored_plan(source, nominal_hz)?;
-                    stored::to_value(analyses::spectrum_of(&plan, source, len, peaks)?)
+                    let plan = service::stored_plan(source, nominal_hz)?;
+                    service::to_value(analyses::spectrum_of(&plan, source, len, peaks)?)
                 },
             )
             .await;
             let (min_hz, max_hz) = (1.0, 400.0);
-            let bands = stored::cached_replay(
+            let bands = service::cached_replay(
                 state,
                 &stream,
                 &samples,
@@ -250,8 +251,8 @@ async fn stream_inputs(
                 json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
                 None,
                 move |source, nominal_hz| {
-                    let plan = stored::stored_plan(source, nominal_hz)?;
-                    stored::to_value(analyses::third_octave_of(
+                    let plan = service::stored_plan(source, nominal_hz)?;
+                    service::to_value(analyses::third_octave_of(
                         &plan, source, len, min_hz, max_hz, None,
                     )?)
                 },

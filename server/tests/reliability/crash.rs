@@ -214,14 +214,13 @@ async fn crash_during_ingest(target: Target) {
     let mut server = Server::start(&target.url(), &target.log_dir(), &[]).await;
     let api = server.api();
     let token = admin_token(&api).await;
-    let session = new_session(&api, &token).await;
     let mut ws_streams = Vec::new();
-    for k in 0..WS_CLIENTS {
-        ws_streams.push(new_stream(&api, &token, session, &format!("ws{k}")).await);
+    for _ in 0..WS_CLIENTS {
+        ws_streams.push(new_stream(&api, &token).await);
     }
     let mut up_streams = Vec::new();
-    for u in 0..UPLOADS * rounds {
-        up_streams.push(new_stream(&api, &token, session, &format!("up{u}")).await);
+    for _ in 0..UPLOADS * rounds {
+        up_streams.push(new_stream(&api, &token).await);
     }
     let mut acked_total = vec![0u64; WS_CLIENTS as usize];
     let mut upload_acked = vec![false; up_streams.len()];

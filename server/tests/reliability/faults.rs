@@ -221,8 +221,7 @@ async fn database_outage_answers_503_fast_and_recovers() {
     .await;
     let api = server.api();
     let token = admin_token(&api).await;
-    let session = new_session(&api, &token).await;
-    let stream = new_stream(&api, &token, session, "hand").await;
+    let stream = new_stream(&api, &token).await;
     let (mut socket, hello) = connect_ws(&api, &token, stream).await.expect("ws");
     assert_eq!(hello["next_seq"], 0);
     assert!(send_batch(&mut socket, 0, 0).await);
@@ -317,9 +316,8 @@ async fn full_sqlite_database_is_507_and_nothing_half_stored() {
     let mut server = Server::start(&target.url(), &target.log_dir(), &[]).await;
     let api = server.api();
     let token = admin_token(&api).await;
-    let session = new_session(&api, &token).await;
-    let ws_stream = new_stream(&api, &token, session, "ws").await;
-    let up_stream = new_stream(&api, &token, session, "upload").await;
+    let ws_stream = new_stream(&api, &token).await;
+    let up_stream = new_stream(&api, &token).await;
     server.kill();
     let pages: i64 = {
         let pool = sqlx::SqlitePool::connect(&target.url())
@@ -451,11 +449,10 @@ async fn stalled_clients_are_timed_out_and_do_not_block_others() {
     .await;
     let api = server.api();
     let token = admin_token(&api).await;
-    let session = new_session(&api, &token).await;
-    let ws_stream = new_stream(&api, &token, session, "ws").await;
+    let ws_stream = new_stream(&api, &token).await;
     let mut up_streams = Vec::new();
-    for u in 0..STALLED_UPLOADS {
-        up_streams.push(new_stream(&api, &token, session, &format!("up{u}")).await);
+    for _ in 0..STALLED_UPLOADS {
+        up_streams.push(new_stream(&api, &token).await);
     }
 
     let started = Instant::now();

@@ -72,10 +72,9 @@ async fn run_load(target: Target) {
     .await;
     let api = server.api();
     let token = admin_token(&api).await;
-    let session = new_session(&api, &token).await;
     let mut streams = Vec::new();
-    for k in 0..WRITERS {
-        streams.push(new_stream(&api, &token, session, &format!("s{k}")).await);
+    for _ in 0..WRITERS {
+        streams.push(new_stream(&api, &token).await);
     }
     let stop = Arc::new(AtomicBool::new(false));
     let busy = Arc::new(AtomicBool::new(false));

@@ -298,12 +298,15 @@ pub async fn new_session(server: &Api, token: &str) -> i64 {
     .await
 }
 
-pub async fn new_stream(server: &Api, token: &str, session: i64, placement: &str) -> i64 {
+/// A stream at the handle of a session of its own (a session holds one stream per
+/// placement, and the placements are a closed set): returns the stream id.
+pub async fn new_stream(server: &Api, token: &str) -> i64 {
+    let session = new_session(server, token).await;
     create(
         server,
         token,
         &format!("/api/v1/sessions/{session}/streams"),
-        json!({"placement": placement, "sample_rate_hz": 1000.0}),
+        json!({"placement": "handle", "sample_rate_hz": 1000.0}),
     )
     .await
 }
