@@ -38,6 +38,7 @@ pub struct Mode {
 /// Kinds of warning attached to a modal solution.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub enum ModalWarningCode {
     /// Two natural frequencies coincide (relative gap < 1e-6): shapes within
     /// the shared eigenspace are one valid choice among many.
@@ -51,6 +52,7 @@ pub enum ModalWarningCode {
 
 /// A warning: code plus human-readable message.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct ModalWarning {
     /// Machine-readable code.
     pub code: ModalWarningCode,

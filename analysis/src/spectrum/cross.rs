@@ -35,6 +35,7 @@ pub struct CrossSpectrum {
 /// The H1 frequency-response (transmissibility) estimate output/input, with
 /// its coherence.
 #[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct Transmissibility {
     /// Bin frequencies, Hz.
     pub frequency_hz: Vec<f64>,

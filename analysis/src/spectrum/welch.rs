@@ -21,6 +21,7 @@ use crate::{Error, Result};
 /// [`WelchConfig::default`] is the peer pipeline's choice: Hann, 4096 samples,
 /// 2048 overlap (50 %), constant detrend.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub struct WelchConfig {
     /// Window applied to each segment.
     pub window: Window,

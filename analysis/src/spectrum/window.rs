@@ -36,6 +36,7 @@ use std::f64::consts::TAU;
     Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
 )]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub enum Window {
     /// Hann (raised cosine), `0.5 − 0.5 cos(2πj/N)`. The Welch default.
     #[default]
@@ -120,6 +121,7 @@ impl Window {
     Debug, Clone, Copy, PartialEq, Eq, Hash, Default, serde::Serialize, serde::Deserialize,
 )]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(utoipa::ToSchema))]
 pub enum Detrend {
     /// Keep the segment as it is (the DC bin then holds the mean, e.g. gravity).
     None,

@@ -260,7 +260,7 @@ pub struct TransmissibilityQuery {
 /// recorded on one clock, over their common time span.
 #[utoipa::path(get, path = "/api/v1/sessions/{id}/transmissibility", tag = "analyses",
     params(("id" = i64, Path, description = "Session id"), TransmissibilityQuery),
-    responses((status = 200, description = "frequency_hz, magnitude, phase_rad, coherence", body = Object), (status = 404, body = Problem), (status = 422, body = Problem)))]
+    responses((status = 200, body = StreamTransmissibility), (status = 404, body = Problem), (status = 422, body = Problem)))]
 async fn session_transmissibility(
     State(state): State<AppState>,
     principal: Principal,
@@ -317,16 +317,35 @@ async fn session_transmissibility(
                 analysis::units::SampleRate::new(rate)?,
                 &config,
             )?;
-            let mut v = to_value(t)?;
-            v["input"] = json!(input.id);
-            v["output"] = json!(output.id);
-            v["axis"] = json!(axis);
-            v["sample_rate_hz"] = json!(rate);
-            v["rate_mismatch_corrected_rel"] = json!(mismatch);
-            Ok(v)
+            to_value(StreamTransmissibility {
+                input: input.id,
+                output: output.id,
+                axis,
+                sample_rate_hz: rate,
+                rate_mismatch_corrected_rel: mismatch,
+                transmissibility: t,
+            })
         })
         .await??;
     Ok(Json(result))
+}
+
+/// The H1 transmissibility of one axis between two streams of a session.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct StreamTransmissibility {
+    /// The input stream (the source side).
+    pub input: i64,
+    /// The output stream (the body side).
+    pub output: i64,
+    /// The axis compared.
+    pub axis: String,
+    /// The common grid's rate (the input's fitted rate), Hz.
+    pub sample_rate_hz: f64,
+    /// The output's clock mismatch to the input, relative, corrected by interpolation.
+    pub rate_mismatch_corrected_rel: f64,
+    /// H1 = Pxy / Pxx with its coherence.
+    #[serde(flatten)]
+    pub transmissibility: analysis::spectrum::Transmissibility,
 }
 
 /// One task of the day: a declared vibration value, or a measured stream.

@@ -4,7 +4,7 @@
 use analysis::modal::{self, FrequencyGrid, FrfInput, ModelSpec, TimeExcitation};
 use axum::Json;
 use axum::extract::State;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
@@ -180,13 +180,67 @@ pub struct CompareRequest {
     pub output_dof: Option<usize>,
 }
 
+/// The model against a measured stream: each mode beside the nearest measured peak,
+/// the measured PSD, and with an input stream the transmissibility overlay.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ModelComparison {
+    /// Each mode of the model with the nearest measured peak.
+    pub modes: Vec<ModeMatch>,
+    /// The measured PSD's highest peaks.
+    pub measured_peaks: Vec<analysis::spectrum::SpectralPeak>,
+    /// The measured PSD (Welch, Hann) of the compared axis.
+    pub psd: ComparisonPsd,
+    /// The modal solution's warnings.
+    pub warnings: Vec<analysis::modal::ModalWarning>,
+    /// The model's base transmissibility over the measured H1 (with `input_stream_id`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub transmissibility: Option<TransmissibilityOverlay>,
+}
+
+/// One mode of the model and the measured peak nearest it.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ModeMatch {
+    /// Natural frequency, Hz.
+    pub frequency_hz: f64,
+    /// Natural angular frequency, rad/s.
+    pub omega_rad_s: f64,
+    /// The nearest measured peak, Hz.
+    pub nearest_peak_hz: Option<f64>,
+    /// Peak minus mode, Hz.
+    pub difference_hz: Option<f64>,
+    /// (peak − mode) / mode.
+    pub relative_difference: Option<f64>,
+}
+
+/// A measured PSD.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ComparisonPsd {
+    /// Bin frequencies, Hz.
+    pub frequency_hz: Vec<f64>,
+    /// PSD, (m/s²)²/Hz.
+    pub psd_m2_s4_hz: Vec<f64>,
+}
+
+/// The model's transmissibility from its base to `output_dof` over the measured H1.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct TransmissibilityOverlay {
+    /// Frequencies (the measured bins above 0 Hz), Hz.
+    pub frequency_hz: Vec<f64>,
+    /// |H| of the model.
+    pub model_magnitude: Vec<f64>,
+    /// |H1| measured.
+    pub measured_magnitude: Vec<f64>,
+    /// Coherence of the measured H1.
+    pub coherence: Vec<f64>,
+}
+
 /// The thesis's validation in one call: the model's natural frequencies beside the
 /// nearest measured PSD peaks of a stream, and optionally the model transmissibility
 /// over the measured H1 between two placements, with coherence. The result is stored
 /// with the stream's session (and answered from there when asked again): the session's
 /// report shows its latest comparison under "Model and measurement".
 #[utoipa::path(post, path = "/api/v1/models/compare", tag = "models", request_body = CompareRequest,
-    responses((status = 200, description = "modes with nearest peaks; optional transmissibility overlay", body = Object),
+    responses((status = 200, description = "modes with nearest peaks; optional transmissibility overlay", body = ModelComparison),
         (status = 401, body = Problem), (status = 404, body = Problem), (status = 422, body = Problem)))]
 async fn compare_model(
     State(state): State<AppState>,
@@ -264,40 +318,62 @@ async fn compare_model(
             };
             let built = req.model.build()?;
             let solution = modal::solve(&built.model)?;
-            let record = out_measured.longest_record().map_err(crate::analyses::service::stored_data_error)?;
+            let record = out_measured
+                .longest_record()
+                .map_err(crate::analyses::service::stored_data_error)?;
             let rate = record.sample_rate.hz();
             let samples = record.axes()[axis].to_vec();
             let n = samples.len();
-            let len = req.segment_len.unwrap_or_else(|| 4096.min((n.next_power_of_two() / 2).max(16)));
+            let len = req
+                .segment_len
+                .unwrap_or_else(|| 4096.min((n.next_power_of_two() / 2).max(16)));
             let fs = analysis::units::SampleRate::new(rate)?;
             let mut planner = analysis::spectrum::SpectrumPlanner::new();
-            let psd = analysis::spectrum::welch(&mut planner, &samples, fs, &analysis::spectrum::WelchConfig::hann(len))?;
+            let psd = analysis::spectrum::welch(
+                &mut planner,
+                &samples,
+                fs,
+                &analysis::spectrum::WelchConfig::hann(len),
+            )?;
             let peaks = psd.peaks(req.peaks.unwrap_or(10).clamp(1, 100))?;
-            let modes: Vec<Value> = solution
+            let modes: Vec<ModeMatch> = solution
                 .modes
                 .iter()
                 .map(|m| {
                     let nearest = peaks.iter().min_by(|a, b| {
-                        (a.frequency_hz - m.frequency_hz).abs().total_cmp(&(b.frequency_hz - m.frequency_hz).abs())
+                        (a.frequency_hz - m.frequency_hz)
+                            .abs()
+                            .total_cmp(&(b.frequency_hz - m.frequency_hz).abs())
                     });
-                    serde_json::json!({
-                        "frequency_hz": m.frequency_hz,
-                        "omega_rad_s": m.omega_rad_s,
-                        "nearest_peak_hz": nearest.map(|p| p.frequency_hz),
-                        "difference_hz": nearest.map(|p| p.frequency_hz - m.frequency_hz),
-                        "relative_difference": nearest.map(|p| (p.frequency_hz - m.frequency_hz) / m.frequency_hz),
-                    })
+                    ModeMatch {
+                        frequency_hz: m.frequency_hz,
+                        omega_rad_s: m.omega_rad_s,
+                        nearest_peak_hz: nearest.map(|p| p.frequency_hz),
+                        difference_hz: nearest.map(|p| p.frequency_hz - m.frequency_hz),
+                        relative_difference: nearest
+                            .map(|p| (p.frequency_hz - m.frequency_hz) / m.frequency_hz),
+                    }
                 })
                 .collect();
-            let mut doc = serde_json::json!({
-                "modes": modes,
-                "measured_peaks": to_value(&peaks)?,
-                "psd": {"frequency_hz": psd.frequency_hz, "psd_m2_s4_hz": psd.psd_m2_s4_hz},
-                "warnings": to_value(&solution.warnings)?,
-            });
+            let mut doc = ModelComparison {
+                modes,
+                measured_peaks: peaks,
+                psd: ComparisonPsd {
+                    frequency_hz: psd.frequency_hz,
+                    psd_m2_s4_hz: psd.psd_m2_s4_hz,
+                },
+                warnings: solution.warnings.clone(),
+                transmissibility: None,
+            };
             if let Some(in_measured) = in_measured {
-                let base = built.base.ok_or_else(|| ApiError::validation("model", "the transmissibility overlay needs a template with a base (sdof, chain)"))?;
-                let (a, b, rate, _) = crate::analyses::common_grid(&in_measured, &out_measured, axis)?;
+                let base = built.base.ok_or_else(|| {
+                    ApiError::validation(
+                        "model",
+                        "the transmissibility overlay needs a template with a base (sdof, chain)",
+                    )
+                })?;
+                let (a, b, rate, _) =
+                    crate::analyses::common_grid(&in_measured, &out_measured, axis)?;
                 let measured = analysis::spectrum::transmissibility(
                     &mut planner,
                     &a,
@@ -305,18 +381,26 @@ async fn compare_model(
                     analysis::units::SampleRate::new(rate)?,
                     &analysis::spectrum::WelchConfig::hann(len.min(a.len())),
                 )?;
-                let frequencies: Vec<f64> = measured.frequency_hz.iter().copied().filter(|f| *f > 0.0).collect();
+                let frequencies: Vec<f64> = measured
+                    .frequency_hz
+                    .iter()
+                    .copied()
+                    .filter(|f| *f > 0.0)
+                    .collect();
                 let model_frf = modal::frf(&built.model, &frequencies, &FrfInput::Base(base))?;
                 let dof = req.output_dof.unwrap_or(built.model.dof() - 1);
-                let curve = model_frf.outputs.get(dof).ok_or_else(|| ApiError::validation("output_dof", "no such DOF"))?;
-                doc["transmissibility"] = serde_json::json!({
-                    "frequency_hz": frequencies,
-                    "model_magnitude": curve.magnitude,
-                    "measured_magnitude": measured.magnitude.get(1..).unwrap_or_default(),
-                    "coherence": measured.coherence.get(1..).unwrap_or_default(),
+                let curve = model_frf
+                    .outputs
+                    .get(dof)
+                    .ok_or_else(|| ApiError::validation("output_dof", "no such DOF"))?;
+                doc.transmissibility = Some(TransmissibilityOverlay {
+                    frequency_hz: frequencies,
+                    model_magnitude: curve.magnitude.clone(),
+                    measured_magnitude: measured.magnitude.get(1..).unwrap_or_default().to_vec(),
+                    coherence: measured.coherence.get(1..).unwrap_or_default().to_vec(),
                 });
             }
-            Ok(doc)
+            to_value(doc)
         })
         .await??;
     crate::telemetry::Metrics::add(&state.metrics.analyses_computed, 1);
