@@ -354,48 +354,41 @@ fn plan_of_one_line(runs: &[UniformRun]) -> Option<SegmentPlan> {
     let tolerance_s = ONE_LINE_TOLERANCE * interval_s;
     let mut fit = LineFit::default();
     let mut resolution_s = f64::INFINITY;
-    let mut position = 0usize;
     let mut previous_s = f64::NAN;
-    for run in runs {
-        let (p, m) = (position as f64, run.samples as f64);
+    for (run, r) in runs.iter().zip(run_moments(runs)) {
         let (t_first, t_last) = (run.t0_s, run.last_s());
         let off_line = |t: f64, k: f64| (t - (first_stamp_s + k * interval_s)).abs();
-        if !(off_line(t_first, p) <= tolerance_s && off_line(t_last, p + m - 1.0) <= tolerance_s) {
+        if !(off_line(t_first, r.p) <= tolerance_s
+            && off_line(t_last, r.p + r.m - 1.0) <= tolerance_s)
+        {
             return None;
         }
         if run.samples > 1 {
             resolution_s = resolution_s.min(run.dt_s);
         }
-        if position > 0 {
+        if r.p > 0.0 {
             resolution_s = resolution_s.min(t_first - previous_s);
         }
         // Σ over j < m of k = p + j and o = c + j·d (the offset from the first stamp).
-        let (c, d) = (t_first - first_stamp_s, run.dt_s);
-        let s1 = m * (m - 1.0) / 2.0;
-        let s2 = (m - 1.0) * m * (2.0 * m - 1.0) / 6.0;
-        let d_s1 = if run.samples > 1 { d * s1 } else { 0.0 };
-        let d_s2 = if run.samples > 1 { d * s2 } else { 0.0 };
-        fit.n += m;
-        fit.sk += m * p + s1;
-        fit.skk += m * p * p + 2.0 * p * s1 + s2;
-        fit.st += m * c + d_s1;
-        fit.skt += p * (m * c + d_s1) + c * s1 + d_s2;
-        position += run.samples;
+        let c = t_first - first_stamp_s;
+        fit.n += r.m;
+        fit.sk += r.m * r.p + r.s1;
+        fit.skk += r.m * r.p * r.p + 2.0 * r.p * r.s1 + r.s2;
+        fit.st += r.m * c + r.dt * r.s1;
+        fit.skt += r.p * (r.m * c + r.dt * r.s1) + c * r.s1 + r.dt * r.s2;
         previous_s = t_last;
     }
     let (a, b) = fit.line().filter(|(_, b)| *b > 0.0)?;
     // Σ e² of e = o − a − b·k over each run: (u + j·v)² with u = c − a − b·p, v = d − b.
-    let mut sum_sq = 0.0;
-    let mut position = 0usize;
-    for run in runs {
-        let (p, m) = (position as f64, run.samples as f64);
-        let u = run.t0_s - first_stamp_s - (a + b * p);
-        let v = if run.samples > 1 { run.dt_s - b } else { 0.0 };
-        let s1 = m * (m - 1.0) / 2.0;
-        let s2 = (m - 1.0) * m * (2.0 * m - 1.0) / 6.0;
-        sum_sq += m * u * u + 2.0 * u * v * s1 + v * v * s2;
-        position += run.samples;
-    }
+    let sum_sq: f64 = runs
+        .iter()
+        .zip(run_moments(runs))
+        .map(|(run, r)| {
+            let u = run.t0_s - first_stamp_s - (a + b * r.p);
+            let v = r.dt - b;
+            r.m * u * u + 2.0 * u * v * r.s1 + v * v * r.s2
+        })
+        .sum();
     let mut segment =
         TimeSegment::consecutive(0..n, first_stamp_s + a, 1.0 / b, SegmentCause::RecordStart);
     segment.method = GridMethod::NearestIndex;
@@ -405,6 +398,37 @@ fn plan_of_one_line(runs: &[UniformRun]) -> Option<SegmentPlan> {
     segment.jitter_s = (sum_sq.max(0.0) / n as f64).sqrt();
     Some(SegmentPlan {
         segments: vec![segment],
+    })
+}
+
+/// A run's place in the record and the sums over its samples j < m that the line
+/// fit needs ([`plan_of_one_line`]).
+struct RunMoments {
+    /// Record index of its first sample.
+    p: f64,
+    /// Its samples.
+    m: f64,
+    /// Σ j = m(m − 1)/2.
+    s1: f64,
+    /// Σ j² = (m − 1)m(2m − 1)/6.
+    s2: f64,
+    /// Its interval; 0 for a run of one sample (whose `dt_s` means nothing, and whose
+    /// Σ j and Σ j² are 0).
+    dt: f64,
+}
+
+/// The [`RunMoments`] of each run, in order.
+fn run_moments(runs: &[UniformRun]) -> impl Iterator<Item = RunMoments> + '_ {
+    runs.iter().scan(0usize, |position, run| {
+        let (p, m) = (*position as f64, run.samples as f64);
+        *position += run.samples;
+        Some(RunMoments {
+            p,
+            m,
+            s1: m * (m - 1.0) / 2.0,
+            s2: (m - 1.0) * m * (2.0 * m - 1.0) / 6.0,
+            dt: if run.samples > 1 { run.dt_s } else { 0.0 },
+        })
     })
 }
 
