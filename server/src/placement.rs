@@ -156,8 +156,8 @@ impl Posture {
     }
 }
 
-/// What an exposure asked of a stream at `placement` (stored name; `None` for a
-/// name outside the set) in a session of `posture` defaults to and must say.
+/// What an exposure of a stream defaults to and must say, from its placement and its
+/// session's posture ([`exposure_defaults`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExposureDefaults {
     /// The kind when the request names none.
@@ -167,60 +167,46 @@ pub struct ExposureDefaults {
 }
 
 /// The defaults of an exposure of a stream at `placement` (its stored text) in a
-/// session of `posture` (its stored text), for the `kind` computed.
+/// session of `posture` (its stored text).
 pub fn exposure_defaults(placement: &str, posture: &str) -> ExposureDefaults {
     let found = Placement::find(placement);
-    let kind = found.map_or(HandArm, |p| p.default_kind);
-    ExposureDefaults {
-        kind,
-        warnings: Vec::new(),
+    let mut warnings = Vec::new();
+    match found {
+        Some(p) if p.role == Body => warnings.push(Warning {
+            code: WarningCode::BodyPlacement,
+            message: format!(
+                "the sensor is on the body ({}): this is the vibration the body transmits \
+                 there, not an exposure; ISO 5349-1 measures hand-arm exposure at the \
+                 hand–handle interface, ISO 2631-1 whole-body exposure at the supporting \
+                 surface",
+                p.name
+            ),
+        }),
+        Some(_) => {}
+        None => warnings.push(Warning {
+            code: WarningCode::UnknownPlacement,
+            message: format!(
+                "placement {placement:?} is not one of the known placements: whether it \
+                 measures an exposure is not known"
+            ),
+        }),
     }
-    .with_warnings(found, placement, Posture::parse(posture).ok().flatten())
+    if Posture::parse(posture) == Ok(Some(Posture::Recumbent)) {
+        warnings.push(Warning {
+            code: WarningCode::RecumbentNoHealthGuidance,
+            message: "the subject is recumbent: ISO 2631-1 gives no health guidance for \
+                      recumbent persons; a whole-body A(8) shown uses the seated health \
+                      factors, for information only"
+                .to_string(),
+        });
+    }
+    ExposureDefaults {
+        kind: found.map_or(HandArm, |p| p.default_kind),
+        warnings,
+    }
 }
 
 impl ExposureDefaults {
-    fn with_warnings(
-        mut self,
-        found: Option<Placement>,
-        placement: &str,
-        posture: Option<Posture>,
-    ) -> Self {
-        if let Some(p) = found
-            && p.role == Body
-        {
-            self.warnings.push(Warning {
-                code: WarningCode::BodyPlacement,
-                message: format!(
-                    "the sensor is on the body ({}): this is the vibration the body transmits \
-                     there, not an exposure; ISO 5349-1 measures hand-arm exposure at the \
-                     hand–handle interface, ISO 2631-1 whole-body exposure at the supporting \
-                     surface",
-                    p.name
-                ),
-            });
-        }
-        if found.is_none() {
-            self.warnings.push(Warning {
-                code: WarningCode::UnknownPlacement,
-                message: format!(
-                    "placement {placement:?} is not one of the known placements: whether it \
-                     measures an exposure is not known"
-                ),
-            });
-        }
-        if posture == Some(Posture::Recumbent) {
-            self.warnings.push(Warning {
-                code: WarningCode::RecumbentNoHealthGuidance,
-                message:
-                    "the subject is recumbent: ISO 2631-1 gives no health guidance for recumbent \
-                 persons; a whole-body A(8) shown uses the seated health factors, for \
-                 information only"
-                        .to_string(),
-            });
-        }
-        self
-    }
-
     /// The warnings for an exposure computed as `kind` (asked, or defaulted).
     pub fn warnings_for(&self, kind: ExposureKind) -> Vec<Warning> {
         self.warnings

@@ -133,6 +133,8 @@ where
             u64::try_from(stream.sample_count).unwrap_or(0),
         );
         let mut source = source.with_progress(tracker.counter());
+        // The tracker goes with the work: a request dropped by its client leaves the
+        // computation running on the CPU pool, and it stays listed until it ends.
         state
             .run_cpu(move || {
                 let result = compute(&mut source, nominal);

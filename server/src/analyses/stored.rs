@@ -188,6 +188,14 @@ impl StoredStream {
         Ok(rows.iter().map(time).collect())
     }
 
+    /// Takes every chunk's time from the chunks' columns, the first time it is asked.
+    fn read_time_columns(&mut self) -> analysis::Result<()> {
+        if !std::mem::replace(&mut self.columns_read, true) {
+            self.uniform = self.uniform_times_of_columns()?;
+        }
+        Ok(())
+    }
+
     /// Whether the chunks, compressed, fit in the bytes kept between passes.
     fn fits_kept_budget(&self) -> analysis::Result<bool> {
         if self.kept_bytes == 0 {
@@ -388,10 +396,7 @@ impl Replay for StoredStream {
     /// Every chunk's time from the chunks' columns when all are uniform: the planner
     /// then reads no time at all for a stream on one line.
     fn uniform_runs(&mut self) -> analysis::Result<Option<Vec<UniformRun>>> {
-        if !self.columns_read {
-            self.columns_read = true;
-            self.uniform = self.uniform_times_of_columns()?;
-        }
+        self.read_time_columns()?;
         Ok(self.uniform.as_ref().map(|times| {
             times
                 .iter()
@@ -409,9 +414,8 @@ impl Replay for StoredStream {
         columns: Columns,
         visit: &mut dyn FnMut(Piece<'_>) -> analysis::Result<()>,
     ) -> analysis::Result<()> {
-        if columns == Columns::Times && !self.columns_read {
-            self.columns_read = true;
-            self.uniform = self.uniform_times_of_columns()?;
+        if columns == Columns::Times {
+            self.read_time_columns()?;
         }
         if columns == Columns::Times
             && let Some(uniform) = &self.uniform

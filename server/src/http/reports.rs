@@ -207,6 +207,7 @@ fn typed<T: serde::de::DeserializeOwned>(doc: Option<serde_json::Value>) -> ApiR
 async fn stream_inputs(
     state: &AppState,
     stream: Stream,
+    posture: &str,
     kind: ExposureKind,
     hours: f64,
     running: RunningRms,
@@ -224,7 +225,7 @@ async fn stream_inputs(
     let value = service::exposure_document(state, &stream, &samples, kind, hours, choices).await?;
     let mut exposure: ExposureAssessment =
         serde_json::from_value(value).map_err(ApiError::internal)?;
-    let defaults = service::exposure_defaults(state, &stream).await?;
+    let defaults = crate::placement::exposure_defaults(&stream.placement, posture);
     exposure.warnings.extend(defaults.warnings_for(kind));
     let (spectrum, third_octave) = match stored::segment_len(None, &stream) {
         Ok(len) => {
@@ -322,7 +323,8 @@ async fn session_report(
     let mut inputs = Vec::new();
     for stream in streams {
         if stream.sample_count > 0 {
-            inputs.push(stream_inputs(&state, stream, kind, hours, running).await?);
+            inputs
+                .push(stream_inputs(&state, stream, &session.posture, kind, hours, running).await?);
         }
     }
     let model_run = match db::analyses::latest_for_session(&state.db, id, MODEL_COMPARISON).await? {
