@@ -126,20 +126,10 @@ async fn analyses_of_a_drill_session(app: TestApp) {
     assert_eq!(kept, digest_of_chunks(chunks));
     // A stream stored before the digest existed gets it from its chunks, the same one:
     // its stored results are still found.
-    let forget = "update streams set content_digest = null, content_chunks = null where id = $1";
-    match &app.db {
-        server::db::Db::Sqlite(pool) => sqlx::query(forget)
-            .bind(elbow)
-            .execute(pool)
-            .await
-            .map(|_| ()),
-        server::db::Db::Postgres(pool) => sqlx::query(forget)
-            .bind(elbow)
-            .execute(pool)
-            .await
-            .map(|_| ()),
-    }
-    .unwrap();
+    app.execute_sql(&format!(
+        "update streams set content_digest = null, content_chunks = null where id = {elbow}"
+    ))
+    .await;
     let legacy = hand_arm_2h(&app, &admin, elbow).await;
     assert_eq!(legacy, doc);
     assert_eq!(

@@ -202,6 +202,17 @@ impl TestApp {
         (status, serde_json::from_str(&text).unwrap_or(Value::Null))
     }
 
+    /// Runs `sql` (one or more statements, no parameters) on the app's database,
+    /// whichever backend it is: rows written the way an older version wrote them.
+    pub async fn execute_sql(&self, sql: &str) {
+        let sql = sqlx::AssertSqlSafe(sql.to_string());
+        match &self.db {
+            Db::Sqlite(pool) => sqlx::raw_sql(sql).execute(pool).await.map(|_| ()),
+            Db::Postgres(pool) => sqlx::raw_sql(sql).execute(pool).await.map(|_| ()),
+        }
+        .unwrap_or_else(|e| panic!("executing test SQL: {e}"));
+    }
+
     /// POSTs `body` to `path`, asserts 201 Created and returns the new resource's id.
     pub async fn create(&self, token: &str, path: &str, body: Value) -> i64 {
         let (status, created) = self.call(Some(token), Method::POST, path, Some(body)).await;

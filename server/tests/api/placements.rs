@@ -143,33 +143,10 @@ async fn older_names_are_migrated(app: TestApp) {
         migration,
         include_str!("../../../migrations/postgres/0007_placement_roles.sql")
     );
-    let statements: Vec<String> = sql.iter().chain(&rows).cloned().collect();
-    match &app.db {
-        server::db::Db::Sqlite(pool) => {
-            for s in &statements {
-                sqlx::query(sqlx::AssertSqlSafe(s.clone()))
-                    .execute(pool)
-                    .await
-                    .unwrap();
-            }
-            sqlx::raw_sql(sqlx::AssertSqlSafe(migration))
-                .execute(pool)
-                .await
-                .unwrap();
-        }
-        server::db::Db::Postgres(pool) => {
-            for s in &statements {
-                sqlx::query(sqlx::AssertSqlSafe(s.clone()))
-                    .execute(pool)
-                    .await
-                    .unwrap();
-            }
-            sqlx::raw_sql(sqlx::AssertSqlSafe(migration))
-                .execute(pool)
-                .await
-                .unwrap();
-        }
+    for statement in sql.iter().chain(&rows) {
+        app.execute_sql(statement).await;
     }
+    app.execute_sql(migration).await;
     let placements = |doc: Value| -> Vec<String> {
         let mut p: Vec<String> = doc
             .as_array()
