@@ -61,25 +61,23 @@ export async function view(id) {
     bands(st, section);
   }
   const refresh = () => cards.forEach(([st, el]) => exposure(st, el));
-  main.querySelector('#kind').addEventListener('change', () => {
-    refresh();
-    const kind = document.getElementById('kind').value;
+  // The report links ask what the cards show: `name` set to `value` (removed when empty).
+  const reportParam = (name, value) => {
     for (const a of main.querySelectorAll('a[href*="/report?"]')) {
       const url = new URL(a.getAttribute('href'), location.origin);
-      if (kind) url.searchParams.set('kind', kind);
-      else url.searchParams.delete('kind');
+      if (value) url.searchParams.set(name, value);
+      else url.searchParams.delete(name);
       a.setAttribute('href', url.pathname + url.search);
     }
+  };
+  main.querySelector('#kind').addEventListener('change', () => {
+    refresh();
+    reportParam('kind', document.getElementById('kind').value);
   });
   main.querySelector('#exposure-hours').addEventListener('change', refresh);
   main.querySelector('#running-rms').addEventListener('change', () => {
     refresh();
-    const running = document.getElementById('running-rms').value;
-    for (const a of main.querySelectorAll('a[href*="/report?"]')) {
-      const url = new URL(a.getAttribute('href'), location.origin);
-      url.searchParams.set('running_rms', running);
-      a.setAttribute('href', url.pathname + url.search);
-    }
+    reportParam('running_rms', document.getElementById('running-rms').value);
   });
   refresh();
   const tf = main.querySelector('#transmissibility');
