@@ -17,7 +17,9 @@
 //!        d_i = a_w,i(test) − a_w,i(reference),  bias = mean d_i,
 //!        SD = sqrt(Σ (d_i − bias)² / (n − 1)),  limits = bias ∓ 1.96 SD
 //! bands: ratio_b = sqrt(Σ_{f ∈ b} G_tt / Σ_{f ∈ b} G_rr), one-third-octave b
-//!        (Welch, Hann, ½ overlap), its coherence Σ γ²_f G_rr / Σ G_rr;
+//!        (Welch, Hann, ½ overlap), its coherence Σ γ²_f G_rr / Σ G_rr,
+//!        |H1|_b = sqrt(Σ γ²_f G_tt / Σ G_rr) (= Σ |H1|² G_rr: the test's own noise
+//!        left out);
 //!        H1 = G_rt / G_rr with coherence γ²
 //! correction: gain = a_w(reference) / a_w(test),  offset = r̄ − gain · t̄
 //!        (t' = gain · t + offset has the reference's weighted r.m.s. and mean)
@@ -77,6 +79,10 @@ pub struct BandRatio {
     pub ratio: f64,
     /// Coherence of the bins in the band, weighted by the reference's power in each.
     pub coherence: f64,
+    /// |H1| in the band: the test's power coherent with the reference over the
+    /// reference's, square-rooted. Unlike `ratio`, not raised by the test's own noise
+    /// (a band with little vibration reads the sensor's response, not its noise floor).
+    pub h1_magnitude: f64,
 }
 
 /// The gain and offset that bring the test sensor onto the reference, and the
@@ -331,12 +337,13 @@ fn band_ratios(
     }
     let mut ratios = Vec::new();
     for band in third_octave_bands(low, high)? {
-        let (mut gr, mut gt, mut gamma, mut bins) = (0.0, 0.0, 0.0, 0usize);
+        let (mut gr, mut gt, mut gamma, mut coherent, mut bins) = (0.0, 0.0, 0.0, 0.0, 0usize);
         for (k, f) in frequency_hz.iter().enumerate() {
             if *f >= band.lower_hz && *f < band.upper_hz {
                 gr += reference_psd[k];
                 gt += test_psd[k];
                 gamma += coherence[k] * reference_psd[k];
+                coherent += coherence[k] * test_psd[k];
                 bins += 1;
             }
         }
@@ -347,6 +354,7 @@ fn band_ratios(
             nominal_hz: band.nominal_hz,
             ratio: (gt / gr).sqrt(),
             coherence: gamma / gr,
+            h1_magnitude: (coherent / gr).sqrt(),
         });
     }
     Ok(ratios)

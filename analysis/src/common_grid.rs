@@ -38,7 +38,8 @@ pub const MAX_RATE_MISMATCH_REL: f64 = 0.05;
 pub struct CommonGrid {
     /// The grid's rate: the input's longest segment's fitted rate, Hz.
     pub sample_rate_hz: f64,
-    /// The input's rate over the output's, minus 1 (the clock mismatch corrected).
+    /// The input's fitted rate over the output's, over their declared ratio, minus 1
+    /// (the clock mismatch corrected).
     pub rate_mismatch_rel: f64,
     /// Pairs handed out.
     pub pairs: usize,
@@ -70,6 +71,34 @@ pub fn pair_on_common_grid(
     axis: usize,
     visit: &mut PairVisitor<'_>,
 ) -> Result<CommonGrid> {
+    pair_on_common_grid_at(input_plan, input, output_plan, output, 1.0, axis, visit)
+}
+
+/// As [`pair_on_common_grid`], for two records declared at different rates:
+/// `nominal_ratio` is the input's declared rate over the output's (e.g. 1000 / 400
+/// for a 1 kHz reference beside a 400 Hz Arduino). The output is interpolated onto
+/// the input's grid, which must be at least as fast (the interpolation does not
+/// low-pass a faster output: pair the other way round); the clock mismatch corrected
+/// is the fitted ratio over the declared one, within [`MAX_RATE_MISMATCH_REL`].
+///
+/// # Errors
+/// As [`pair_on_common_grid`]; [`Error::InvalidParameter`] (`nominal_ratio`) unless
+/// finite and positive, (`output`) for an output sampled faster than the input.
+pub fn pair_on_common_grid_at(
+    input_plan: &SegmentPlan,
+    input: &mut dyn Replay,
+    output_plan: &SegmentPlan,
+    output: &mut (dyn Replay + Send),
+    nominal_ratio: f64,
+    axis: usize,
+    visit: &mut PairVisitor<'_>,
+) -> Result<CommonGrid> {
+    if !(nominal_ratio.is_finite() && nominal_ratio > 0.0) {
+        return Err(Error::invalid(
+            "nominal_ratio",
+            "must be a finite number > 0",
+        ));
+    }
     if axis > 2 {
         return Err(Error::invalid("axis", "must be 0, 1 or 2 (x, y, z)"));
     }
@@ -80,16 +109,26 @@ pub fn pair_on_common_grid(
             got: 0,
         });
     };
-    let mismatch = a.sample_rate_hz / b.sample_rate_hz - 1.0;
+    let mismatch = a.sample_rate_hz / b.sample_rate_hz / nominal_ratio - 1.0;
     if mismatch.abs() > MAX_RATE_MISMATCH_REL {
         return Err(Error::invalid(
             "output",
             format!(
-                "the streams' measured rates differ by {:.1} % ({:.3} Hz and {:.3} Hz): more than a clock \
-                 mismatch; check the declared rates",
-                100.0 * mismatch.abs(),
+                "the streams' measured rates ({:.3} Hz and {:.3} Hz) are {:.1} % off their declared ratio \
+                 ({nominal_ratio}): more than a clock mismatch; check the declared rates",
                 a.sample_rate_hz,
-                b.sample_rate_hz
+                b.sample_rate_hz,
+                100.0 * mismatch.abs(),
+            ),
+        ));
+    }
+    if b.sample_rate_hz > a.sample_rate_hz * (1.0 + MAX_RATE_MISMATCH_REL) {
+        return Err(Error::invalid(
+            "output",
+            format!(
+                "the output ({:.3} Hz) is sampled faster than the input ({:.3} Hz): pair them the other way \
+                 round",
+                b.sample_rate_hz, a.sample_rate_hz
             ),
         ));
     }
@@ -171,6 +210,57 @@ pub fn pair_on_common_grid(
         rate_mismatch_rel: mismatch,
         pairs,
     })
+}
+
+/// The longest segment of a record on its grid, each axis (x, y, z), at most
+/// `max_samples` from its start: (its start, its fitted rate, the values), sample k
+/// at start + k / rate. For an analysis of one record against values logged on
+/// another clock ([`crate::logged`]).
+///
+/// # Errors
+/// [`Error::InsufficientData`] (`input`) when the record has no segment; the
+/// grid's and the source's errors.
+pub fn longest_on_grid(
+    plan: &SegmentPlan,
+    source: &mut dyn Replay,
+    max_samples: usize,
+) -> Result<(f64, f64, [Vec<f64>; 3])> {
+    let Some(a) = plan.longest() else {
+        return Err(Error::InsufficientData {
+            parameter: "input".into(),
+            needed: 2,
+            got: 0,
+        });
+    };
+    let longest = plan
+        .segments
+        .iter()
+        .position(|s| std::ptr::eq(s, a))
+        .expect("the longest segment is one of the plan's");
+    let mut grid = SegmentGrid::new(a);
+    let mut out: [Vec<f64>; 3] = Default::default();
+    let mut gridded = vec![Vec::new(), Vec::new(), Vec::new()];
+    let (mut first, mut cursor) = (0, 0);
+    source.replay(Columns::All, &mut |piece| {
+        let len = piece.len();
+        split_by_segment(plan, &mut cursor, first, piece, |s, _, part| {
+            if s != longest || out[0].len() >= max_samples {
+                return Ok(());
+            }
+            for g in &mut gridded {
+                g.clear();
+            }
+            grid.push(part.t_s, &part.axes, &mut gridded)?;
+            for (o, g) in out.iter_mut().zip(&gridded) {
+                let room = max_samples - o.len();
+                o.extend_from_slice(&g[..room.min(g.len())]);
+            }
+            Ok(())
+        })?;
+        first += len;
+        Ok(())
+    })?;
+    Ok((a.start_s, a.sample_rate_hz, out))
 }
 
 /// Why the output's reader stopped early: the pairing no longer needs it.

@@ -39,6 +39,7 @@ pub mod common_grid;
 pub mod decimate;
 pub mod error;
 pub mod exposure;
+pub mod logged;
 pub mod modal;
 pub mod replay;
 pub mod signal;

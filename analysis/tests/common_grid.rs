@@ -6,7 +6,7 @@
 
 use std::f64::consts::{PI, TAU};
 
-use analysis::common_grid::pair_on_common_grid;
+use analysis::common_grid::{pair_on_common_grid, pair_on_common_grid_at};
 use analysis::replay::InMemory;
 use analysis::spectrum::{
     CrossWelchStream, SpectrumPlanner, WelchConfig, cross_spectrum, transmissibility,
@@ -269,7 +269,10 @@ fn boards_that_disagree_by_more_than_a_clock_or_never_overlap_are_refused() {
     let (tl, al) = board(drive, 100.0, 10.0, 1000.0, false, 8);
     let config = WelchConfig::hann(256);
     let mut input = InMemory::new(&ti, [&ai[0], &ai[1], &ai[2]]).unwrap();
-    for (t, a, says) in [(&tf, &af, "differ by"), (&tl, &al, "do not overlap")] {
+    for (t, a, says) in [
+        (&tf, &af, "off their declared ratio"),
+        (&tl, &al, "do not overlap"),
+    ] {
         let mut output = InMemory::new(t, [&a[0], &a[1], &a[2]]).unwrap();
         let e = transmissibility_on_common_grid(
             &plan(&ti),
@@ -361,4 +364,79 @@ fn a_capped_spectrogram_streams_as_the_whole_records_rows_averaged() {
     let mut short = SpectrogramStream::new(&mut planner, &config, 10_000, fs, 10).unwrap();
     short.push(&gridded[..5000]).unwrap();
     assert!(short.finish().is_err(), "fewer samples than announced");
+}
+
+/// A 400 Hz board beside a 1 kHz one (declared 1000 / 400), its crystal 300 ppm
+/// fast: its sine interpolated onto the faster grid is the sine there, the mismatch
+/// corrected is the crystal's, and a faster output is refused.
+#[test]
+fn a_slower_record_is_interpolated_onto_a_faster_grid() {
+    let sine = |t: f64| (TAU * 40.0 * t + 0.4).sin();
+    let record = |fs: f64, n: usize| {
+        let t: Vec<f64> = (0..n).map(|i| 0.000_7 + i as f64 / fs).collect();
+        let z: Vec<f64> = t.iter().map(|t| sine(*t)).collect();
+        (t, [vec![0.0; n], vec![0.0; n], z])
+    };
+    let (ti, ai) = record(1000.0, 8000);
+    let (to, ao) = record(400.0 * (1.0 + 3e-4), 3200);
+    let (mut err, mut pairs) = (0.0f64, 0usize);
+    let (mut input, mut output) = (
+        InMemory::new(&ti, [&ai[0], &ai[1], &ai[2]]).unwrap(),
+        InMemory::new(&to, [&ao[0], &ao[1], &ao[2]]).unwrap(),
+    );
+    let grid = pair_on_common_grid_at(
+        &plan(&ti),
+        &mut input,
+        &plan(&to),
+        &mut output,
+        2.5,
+        2,
+        &mut |a, b| {
+            for (x, y) in a.iter().zip(b) {
+                err = err.max((x - y).abs());
+                pairs += 1;
+            }
+            Ok(())
+        },
+    )
+    .unwrap();
+    assert!(pairs > 7_000, "{pairs} pairs");
+    assert!(err < 2e-4, "largest difference {err:e}");
+    assert!(
+        (grid.rate_mismatch_rel + 3e-4).abs() < 2e-5,
+        "{}",
+        grid.rate_mismatch_rel
+    );
+    // The other way round the 1 kHz record would need a low-pass: refused, named.
+    let (mut input, mut output) = (
+        InMemory::new(&to, [&ao[0], &ao[1], &ao[2]]).unwrap(),
+        InMemory::new(&ti, [&ai[0], &ai[1], &ai[2]]).unwrap(),
+    );
+    let e = pair_on_common_grid_at(
+        &plan(&to),
+        &mut input,
+        &plan(&ti),
+        &mut output,
+        0.4,
+        2,
+        &mut |_, _| Ok(()),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("other way round"), "{e}");
+    // Declared 1:1, the two are refused as declared wrongly.
+    let (mut input, mut output) = (
+        InMemory::new(&ti, [&ai[0], &ai[1], &ai[2]]).unwrap(),
+        InMemory::new(&to, [&ao[0], &ao[1], &ao[2]]).unwrap(),
+    );
+    let e = pair_on_common_grid_at(
+        &plan(&ti),
+        &mut input,
+        &plan(&to),
+        &mut output,
+        1.0,
+        2,
+        &mut |_, _| Ok(()),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("declared"), "{e}");
 }

@@ -195,6 +195,49 @@ pub enum WarningCode {
     UnknownPlacement,
     /// A recumbent subject: ISO 2631-1 gives no health guidance.
     RecumbentNoHealthGuidance,
+    /// One or two axes were not measured: their values are zero, a_hv (or the
+    /// dominant axis) is of the axes measured only.
+    AxesNotMeasured,
+}
+
+/// The warning of a record that did not measure every axis (`measured`: x, y, z),
+/// or `None` when it measured all three. Hand-arm: a_hv is the root sum of squares
+/// of the measured axes and underestimates the vibration total value (ISO 5349-1:2001
+/// 4.2: from one axis, a_hv may be estimated as 1.0 to 1.7 × the dominant axis,
+/// [`super::single_axis_total_value`]); whole-body: the dominant axis is among those
+/// measured.
+pub fn axes_not_measured(kind: ExposureKind, measured: [bool; 3]) -> Option<Warning> {
+    let names = |want: bool| -> Vec<&'static str> {
+        ["x", "y", "z"]
+            .iter()
+            .zip(measured)
+            .filter(|(_, m)| *m == want)
+            .map(|(a, _)| *a)
+            .collect()
+    };
+    let (absent, present) = (names(false), names(true));
+    if absent.is_empty() {
+        return None;
+    }
+    let message = match kind {
+        ExposureKind::HandArm => format!(
+            "axis {} not measured (the record holds {} only): a_hv is the root sum of squares of the measured \
+             axes and underestimates the vibration total value; ISO 5349-1:2001 estimates a_hv from one axis \
+             as 1.0 to 1.7 times the axis of greatest vibration",
+            absent.join(", "),
+            present.join(", ")
+        ),
+        ExposureKind::WholeBody => format!(
+            "axis {} not measured (the record holds {} only): the axis of greatest exposure and the daily \
+             value are among the measured axes and may be underestimated",
+            absent.join(", "),
+            present.join(", ")
+        ),
+    };
+    Some(Warning {
+        code: WarningCode::AxesNotMeasured,
+        message,
+    })
 }
 
 /// A warning: a stable code and a sentence for the reader.
