@@ -46,6 +46,19 @@ pub fn apply(block: &mut SampleBlock, calibration: &Calibration) {
     }
 }
 
+/// Zeroes the axes a stream did not measure (`measured[axis]` false): what
+/// calibration gave them (an offset) is not a reading.
+pub fn clear_unmeasured(block: &mut SampleBlock, measured: [bool; 3]) {
+    for (values, measured) in [&mut block.x_m_s2, &mut block.y_m_s2, &mut block.z_m_s2]
+        .into_iter()
+        .zip(measured)
+    {
+        if !measured {
+            values.iter_mut().for_each(|v| *v = 0.0);
+        }
+    }
+}
+
 /// One static position found in a tumble capture.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct FoundPosition {

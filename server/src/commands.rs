@@ -423,7 +423,12 @@ fn analyze(args: &crate::cli::AnalyzeArgs) -> anyhow::Result<ExitCode> {
         doc.warnings
             .extend(crate::analyses::capture_warnings(capture));
     }
+    let measured = match &loaded {
+        Loaded::Text(_) => [true; 3],
+        Loaded::Recording(recording) => recording.axes,
+    };
     let doc = defaults
+        .with_measured_axes(measured)
         .apply(doc)
         .and_then(|doc| doc.with_uncertainty(budget.as_ref()))
         .map_err(|e| anyhow::anyhow!("{}: {e}", args.file.display()))?;

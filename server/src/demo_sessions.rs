@@ -7,6 +7,7 @@
 
 use crate::db::{self, Db};
 use crate::scenario::{ADXL345_LSB_M_S2, Placement, Scenario, simulate};
+use crate::store::SampleBlock;
 
 /// The demo's sessions: scenario, the elbow's angle while drilling (part of the
 /// condition: a joint angle is not a posture), placements. Every subject stands.
@@ -69,6 +70,7 @@ pub async fn load_for_subject(db: &Db, subject_id: i64, code: &str) -> anyhow::R
                     sample_rate_hz: DEMO_RATE_HZ,
                     axis_orientation: String::new(),
                     calibration: None,
+                    kind: db::streams::StreamKind::Samples,
                 },
             )
             .await?;
@@ -170,10 +172,73 @@ async fn load_comparison(db: &Db, subject_id: i64, seed: u64) -> anyhow::Result<
                 sample_rate_hz: DEMO_RATE_HZ,
                 axis_orientation: String::new(),
                 calibration: None,
+                kind: db::streams::StreamKind::Samples,
             },
         )
         .await?;
         crate::samples::append(db, stream.id, block, quantum).await?;
     }
+    // The professional chain's meter beside them, as its logged-values export: the
+    // reference's per-second values, its log started 2 s into the session.
+    let meter = db::streams::create(
+        db,
+        session.id,
+        &db::streams::StreamFields {
+            placement: "elbow".into(),
+            label: "meter".into(),
+            sensor_id: None,
+            sample_rate_hz: 1.0,
+            axis_orientation: String::new(),
+            calibration: None,
+            kind: db::streams::StreamKind::LoggedValues,
+        },
+    )
+    .await?;
+    db::meter_logs::store(db, meter.id, &meter_log_of(&reference, METER_START_S)?).await?;
     Ok(())
+}
+
+/// When the demo meter's log starts on the session's clock, s.
+const METER_START_S: f64 = 2.0;
+
+/// What a hand-arm meter logs of `block` each whole second from `start_s`: per axis
+/// the Wh-weighted r.m.s., MTVV (1-s linear running r.m.s., the largest ending in the
+/// second), VDV and peak.
+fn meter_log_of(
+    block: &SampleBlock,
+    start_s: f64,
+) -> Result<Vec<analysis::logged::LoggedInterval>, anyhow::Error> {
+    let rate = analysis::units::SampleRate::new(DEMO_RATE_HZ)?;
+    let per_second = DEMO_RATE_HZ as usize;
+    let first = (start_s * DEMO_RATE_HZ) as usize;
+    let seconds = (block.len().saturating_sub(first)) / per_second;
+    let mut log = vec![analysis::logged::LoggedInterval::default(); seconds];
+    for (axis, values) in block.axes().into_iter().enumerate() {
+        let weighted =
+            analysis::weighting::WeightingFilter::new(analysis::weighting::Weighting::Wh, rate)?
+                .apply(values);
+        let running = analysis::exposure::metrics::running_rms(
+            &weighted,
+            rate,
+            1.0,
+            analysis::exposure::metrics::RunningRms::Linear,
+        )?;
+        for (i, interval) in log.iter_mut().enumerate() {
+            let from = first + i * per_second;
+            let a = &weighted[from..from + per_second];
+            interval.t_s = i as f64;
+            interval.duration_s = 1.0;
+            interval.a_w_m_s2[axis] =
+                Some((a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64).sqrt());
+            interval.vdv_m_s1_75[axis] =
+                Some((a.iter().map(|v| v.powi(4)).sum::<f64>() / DEMO_RATE_HZ).powf(0.25));
+            interval.peak_m_s2[axis] = Some(a.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+            let ends = (from + 1).saturating_sub(per_second)
+                ..(from + per_second + 1).saturating_sub(per_second);
+            interval.mtvv_m_s2[axis] = running
+                .get(ends)
+                .and_then(|r| r.iter().copied().reduce(f64::max));
+        }
+    }
+    Ok(log)
 }

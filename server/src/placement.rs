@@ -176,6 +176,9 @@ pub struct ExposureDefaults {
     /// The session's posture when recorded: whole-body documents then carry ISO
     /// 2631-1's health guidance and comfort for it.
     pub posture: Option<Posture>,
+    /// The axes (x, y, z) the record measured (all three but for a professional
+    /// chain's file of fewer): a document of fewer carries a warning.
+    pub measured_axes: [bool; 3],
 }
 
 /// The defaults of an exposure of a stream at `placement` (its stored text) in a
@@ -216,10 +219,17 @@ pub fn exposure_defaults(placement: &str, posture: &str) -> ExposureDefaults {
         kind: found.map_or(HandArm, |p| p.default_kind),
         warnings,
         posture: Posture::parse(posture).ok().flatten(),
+        measured_axes: [true; 3],
     }
 }
 
 impl ExposureDefaults {
+    /// The same defaults for a record that measured `axes` (x, y, z) only.
+    pub fn with_measured_axes(mut self, axes: [bool; 3]) -> Self {
+        self.measured_axes = axes;
+        self
+    }
+
     /// The warnings for an exposure computed as `kind` (asked, or defaulted).
     pub fn warnings_for(&self, kind: ExposureKind) -> Vec<Warning> {
         self.warnings
@@ -240,6 +250,12 @@ impl ExposureDefaults {
         mut exposure: analysis::exposure::ExposureAssessment,
     ) -> Result<analysis::exposure::ExposureAssessment, analysis::Error> {
         exposure.warnings.extend(self.warnings_for(exposure.kind));
+        exposure
+            .warnings
+            .extend(analysis::exposure::assessment::axes_not_measured(
+                exposure.kind,
+                self.measured_axes,
+            ));
         // A sensor on the body measures transmission: no guidance on an exposure.
         let on_body = self
             .warnings

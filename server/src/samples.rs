@@ -293,6 +293,7 @@ pub async fn read(
     let mut block = read_raw(db, stream_id, from_s, to_s).await?;
     if let Some(c) = db::streams::calibration(db, stream_id).await? {
         crate::calibration::apply(&mut block, &c);
+        crate::calibration::clear_unmeasured(&mut block, db::streams::axes(db, stream_id).await?.0);
     }
     Ok(block)
 }
@@ -308,6 +309,7 @@ pub async fn read_chunk_range(
     let mut block = decode(&chunks)?;
     if let Some(c) = db::streams::calibration(db, stream_id).await? {
         crate::calibration::apply(&mut block, &c);
+        crate::calibration::clear_unmeasured(&mut block, db::streams::axes(db, stream_id).await?.0);
     }
     Ok(block)
 }
@@ -406,17 +408,22 @@ pub fn to_npy(block: &SampleBlock) -> Vec<u8> {
     out
 }
 
-/// Serialises a block as CSV with a unit-suffixed header: `t_s,x_m_s2,y_m_s2,z_m_s2`.
-pub fn to_csv(block: &SampleBlock) -> String {
+/// Serialises a block as CSV with a unit-suffixed header: `t_s,x_m_s2,y_m_s2,z_m_s2`;
+/// an axis not `measured` is an empty field.
+pub fn to_csv(block: &SampleBlock, measured: [bool; 3]) -> String {
     use std::fmt::Write;
     let mut out = String::with_capacity(16 + block.len() * 40);
     out.push_str("t_s,x_m_s2,y_m_s2,z_m_s2\n");
+    let axes = block.axes();
     for i in 0..block.len() {
-        let _ = writeln!(
-            out,
-            "{},{},{},{}",
-            block.t_s[i], block.x_m_s2[i], block.y_m_s2[i], block.z_m_s2[i]
-        );
+        let _ = write!(out, "{}", block.t_s[i]);
+        for (values, measured) in axes.iter().zip(measured) {
+            out.push(',');
+            if measured {
+                let _ = write!(out, "{}", values[i]);
+            }
+        }
+        out.push('\n');
     }
     out
 }
@@ -485,7 +492,7 @@ mod tests {
         let mut block = SampleBlock::default();
         block.push(0.0025, [0.5, -1.0, 9.81]);
         assert_eq!(
-            to_csv(&block),
+            to_csv(&block, [true; 3]),
             "t_s,x_m_s2,y_m_s2,z_m_s2\n0.0025,0.5,-1,9.81\n"
         );
     }

@@ -73,27 +73,7 @@ async fn uff58_files_written_by_pyuff() {
             .send()
     };
     let id = |v: Value| v["id"].as_i64().unwrap();
-    let study = id(post("/studies", json!({"name": "uff"}))
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap());
-    let subject = id(post("/subjects", json!({"study_id": study, "code": "U1"}))
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap());
-    let session = id(post(
-        "/sessions",
-        json!({"subject_id": subject, "activity": "drill"}),
-    )
-    .await
-    .unwrap()
-    .json()
-    .await
-    .unwrap());
+    let session = served.new_session(&token, "uff").await;
     let dir = std::env::temp_dir().join(format!("vibrolab-uff-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
 

@@ -528,6 +528,45 @@ await step('sensor agreement: the Arduino beside a reference, compared; the corr
   const stored = (await api('GET', `/sensors/${sensor.id}`)).calibration;
   assert(stored?.method === 'reference_comparison', `stored: ${JSON.stringify(stored)}`);
   for (const g of stored.gain) assert(Math.abs(g - 1.05) < 0.01, `gain ${g}, want 1.05`);
+
+  // The pair's frequency response, kept with the sensor and charted on its page.
+  await page.getByRole('button', { name: "Keep as the sensor's frequency response" }).click();
+  await page.getByText(`Frequency response kept with sensor #${sensor.id}`).waitFor();
+  const kept = await api('GET', `/sensors/${sensor.id}/frequency-response`);
+  assert(kept.responses.length === 1, `responses: ${kept.responses.length}`);
+  await go(`#/sensors/${sensor.id}`);
+  await page.locator('#frequency-response canvas').first().waitFor();
+  await screenshot('sensor-frequency-response');
+});
+
+await step('meter log: a human-vibration meter\'s logged values beside the Arduino', async () => {
+  const { items } = await api('GET', '/sessions?limit=1');
+  const session = await api('POST', '/sessions', { subject_id: items[0].subject_id, activity: 'drill', condition: `meter-${stamp}` });
+  const arduino = await api('POST', `/sessions/${session.id}/streams`, { placement: 'elbow', label: 'arduino', sample_rate_hz: 1000 });
+  let capture = 't_s,x_m_s2,y_m_s2,z_m_s2\n';
+  for (let k = 0; k < 20000; k += 1) {
+    const t = k / 1000;
+    const v = (1 + 0.5 * Math.sin(2 * Math.PI * t / 7)) * Math.sin(2 * Math.PI * 31.5 * t);
+    capture += `${t.toFixed(3)},${v.toFixed(5)},0,9.81\n`;
+  }
+  let r = await page.request.fetch(`${BASE}/api/v1/streams/${arduino.id}/samples`, { method: 'POST', headers: { 'x-requested-with': 'vibrolab', 'content-type': 'text/csv' }, data: capture });
+  assert(r.ok(), `upload: ${r.status()} ${await r.text()}`);
+  const meter = await api('POST', `/sessions/${session.id}/streams`, { placement: 'elbow', label: 'meter', sample_rate_hz: 1, kind: 'logged_values' });
+  // A Romanian Excel's export: `;` and decimal commas, one row a second.
+  let log = 'Time;Aw X [m/s2]\n';
+  for (let i = 0; i < 15; i += 1) log += `${i};${(0.7 * (1 + 0.5 * Math.sin((2 * Math.PI * (i + 2.5)) / 7))).toFixed(4).replace('.', ',')}\n`;
+  r = await page.request.fetch(`${BASE}/api/v1/streams/${meter.id}/logged-values`, { method: 'POST', headers: { 'x-requested-with': 'vibrolab', 'content-type': 'text/csv' }, data: log });
+  assert(r.status() === 201, `log: ${r.status()} ${await r.text()}`);
+  await go(`#/sessions/${session.id}/agreement`);
+  const table = page.locator('#meter-table');
+  await table.waitFor();
+  const cells = await table.locator('tr[data-axis="x"] td').allTextContents();
+  const doc = await api('GET', `/sessions/${session.id}/agreement/logged?test=${arduino.id}&reference=${meter.id}`);
+  assert(cells[2] === 'cross-correlation', `aligned by ${cells[2]}`);
+  assert(Number(cells[4]) === doc.axes.x.intervals && doc.axes.x.intervals >= 8, `intervals ${cells[4]} vs ${doc.axes.x.intervals}`);
+  assert(Math.abs(Number(cells[5]) - doc.axes.x.a_w_ratio) < 0.001, `ratio ${cells[5]} vs ${doc.axes.x.a_w_ratio}`);
+  assert((await page.locator('#meter-bland-altman svg circle').count()) === doc.axes.x.intervals, 'a point per interval');
+  await screenshot('meter-log');
 });
 
 await step('API tokens: create (secret shown once) and revoke', async () => {

@@ -35,6 +35,7 @@ impl StreamSamples {
     /// The stream's identity for the cache: its content digest (kept at ingest, one row
     /// read) and calibration.
     pub(crate) async fn load(state: &AppState, stream: &Stream) -> ApiResult<Self> {
+        logged_values_hold_no_samples(stream)?;
         let (content, _) = db::streams::content(&state.db, stream.id).await?;
         let calibration = stream.calibration.as_ref().map(|j| j.0.clone());
         let input_hash = samples::input_hash(&content, calibration.as_ref());
@@ -63,6 +64,7 @@ impl StreamSamples {
             self.calibration.clone(),
             range_m_s2,
         )
+        .with_measured_axes(stream.axes.0)
     }
 }
 
@@ -315,6 +317,25 @@ pub(crate) fn stored_data_error(e: analysis::Error) -> ApiError {
     ApiError::internal(e)
 }
 
+/// A meter's logged-values stream has no signal to analyse: 422 naming the stream,
+/// pointing to its comparison.
+///
+/// # Errors
+/// 422 (`stream`) for a logged-values stream.
+pub(crate) fn logged_values_hold_no_samples(stream: &Stream) -> ApiResult<()> {
+    if stream.kind == db::streams::StreamKind::LoggedValues {
+        return Err(ApiError::validation(
+            "stream",
+            format!(
+                "stream {} holds a meter's logged values, not samples: compare it with a sensor's stream \
+                 through GET /sessions/{}/agreement/logged",
+                stream.id, stream.session_id
+            ),
+        ));
+    }
+    Ok(())
+}
+
 pub(crate) fn to_value(v: impl Serialize) -> Result<Value, ApiError> {
     serde_json::to_value(v).map_err(ApiError::internal)
 }
@@ -329,10 +350,10 @@ pub(crate) async fn exposure_defaults(
         .await?
         .map(|s| s.posture)
         .unwrap_or_default();
-    Ok(crate::placement::exposure_defaults(
-        &stream.placement,
-        &posture,
-    ))
+    Ok(
+        crate::placement::exposure_defaults(&stream.placement, &posture)
+            .with_measured_axes(stream.axes.0),
+    )
 }
 
 /// The uncertainty budget the stream's study keeps, if any (A(8) ± U follows it, not

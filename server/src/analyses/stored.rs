@@ -47,6 +47,8 @@ pub struct StoredStream {
     chunks: i64,
     samples: usize,
     calibration: Option<Calibration>,
+    /// The axes the stream measured: the others read as zero whatever the calibration.
+    measured: [bool; 3],
     clipping_range_m_s2: Option<f64>,
     clipping: Option<ClippingCount>,
     /// Every chunk, compressed, once the first pass that reads the chunks has read
@@ -88,6 +90,7 @@ impl StoredStream {
             chunks,
             samples,
             calibration,
+            measured: [true; 3],
             clipping_range_m_s2,
             clipping: None,
             kept: None,
@@ -99,6 +102,12 @@ impl StoredStream {
             queries: Default::default(),
             progress: None,
         }
+    }
+
+    /// The same stream with only `measured` axes (x, y, z) read: the others are zero.
+    pub fn with_measured_axes(mut self, measured: [bool; 3]) -> Self {
+        self.measured = measured;
+        self
     }
 
     /// The same stream, counting the samples its passes over the values read into
@@ -232,6 +241,7 @@ impl StoredStream {
         }
         if let Some(c) = &self.calibration {
             crate::calibration::apply(&mut block, c);
+            crate::calibration::clear_unmeasured(&mut block, self.measured);
         }
         Ok(Decoded::All(block))
     }
@@ -531,6 +541,7 @@ mod tests {
             sample_rate_hz: 400.0,
             axis_orientation: String::new(),
             calibration: None,
+            kind: db::streams::StreamKind::Samples,
         };
         let stream = db::streams::create(&db, session, &fields).await.unwrap();
         let block = capture(true);

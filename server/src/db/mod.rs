@@ -9,6 +9,7 @@
 pub mod analyses;
 pub mod audit;
 pub mod ingest_writer;
+pub mod meter_logs;
 pub mod samples;
 pub mod sensors;
 pub mod sessions;

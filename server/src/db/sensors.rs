@@ -118,3 +118,62 @@ pub async fn delete(db: &Db, id: i64) -> Result<bool, sqlx::Error> {
     on_pool!(db, pool => sqlx::query("delete from sensors where id = $1").bind(id).execute(pool).await.map(|r| r.rows_affected()))
         .map(|n| n > 0)
 }
+
+/// A sensor's frequency response as measured against a reference beside it
+/// (`sensor_frequency_responses`, migration 0010).
+#[derive(Debug, Clone, Serialize, ToSchema, sqlx::FromRow)]
+pub struct FrequencyResponseRecord {
+    /// Id.
+    pub id: i64,
+    /// The sensor.
+    pub sensor_id: i64,
+    /// When it was measured (stored).
+    pub created_at: DateTime<Utc>,
+    /// The session of the comparison.
+    pub session_id: Option<i64>,
+    /// The sensor's stream in it.
+    pub test_stream_id: Option<i64>,
+    /// The reference's stream.
+    pub reference_stream_id: Option<i64>,
+    /// Per axis the one-third-octave band ratios (sensor / reference) with their
+    /// coherence, and H1 (magnitude, phase, coherence per bin), and the comparison's
+    /// weighting and span.
+    #[schema(value_type = Object)]
+    pub response: Json<serde_json::Value>,
+}
+
+/// Stores a measured frequency response of sensor `sensor_id`.
+pub async fn store_frequency_response(
+    db: &Db,
+    sensor_id: i64,
+    (session_id, test_stream_id, reference_stream_id): (i64, i64, i64),
+    response: &serde_json::Value,
+) -> Result<FrequencyResponseRecord, sqlx::Error> {
+    on_pool!(db, pool => sqlx::query_as::<_, FrequencyResponseRecord>(
+        "insert into sensor_frequency_responses (sensor_id, created_at, session_id, test_stream_id, \
+         reference_stream_id, response) values ($1, $2, $3, $4, $5, $6) \
+         returning id, sensor_id, created_at, session_id, test_stream_id, reference_stream_id, response",
+    )
+    .bind(sensor_id)
+    .bind(now())
+    .bind(session_id)
+    .bind(test_stream_id)
+    .bind(reference_stream_id)
+    .bind(Json(response))
+    .fetch_one(pool)
+    .await)
+}
+
+/// A sensor's measured frequency responses, newest first.
+pub async fn frequency_responses(
+    db: &Db,
+    sensor_id: i64,
+) -> Result<Vec<FrequencyResponseRecord>, sqlx::Error> {
+    on_pool!(db, pool => sqlx::query_as::<_, FrequencyResponseRecord>(
+        "select id, sensor_id, created_at, session_id, test_stream_id, reference_stream_id, response \
+         from sensor_frequency_responses where sensor_id = $1 order by id desc",
+    )
+    .bind(sensor_id)
+    .fetch_all(pool)
+    .await)
+}

@@ -30,6 +30,15 @@ pub struct Stream {
     pub sample_rate_hz: f64,
     /// Units of the stored samples (`m_s2`).
     pub units: String,
+    /// The axes measured, `["x", "y", "z"]` but for a professional chain's file that
+    /// held one or two: an absent axis reads as `null` in downloads, is left out of
+    /// a_hv (with a warning) and of comparisons.
+    #[sqlx(try_from = "String")]
+    #[schema(value_type = Vec<String>)]
+    pub axes: MeasuredAxes,
+    /// What the stream holds: `samples` (an accelerometer's signal) or
+    /// `logged_values` (a human-vibration meter's per-interval values).
+    pub kind: StreamKind,
     /// How the sensor axes map onto the body (e.g. "x along forearm, z dorsal").
     pub axis_orientation: String,
     /// When the stream was created.
@@ -47,6 +56,70 @@ pub struct Stream {
     pub calibration: Option<sqlx::types::Json<Calibration>>,
 }
 
+/// The axes a stream measured (x, y, z), stored as `xyz`, `xz`, `z` …
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MeasuredAxes(pub [bool; 3]);
+
+impl MeasuredAxes {
+    /// All three.
+    pub const ALL: Self = Self([true; 3]);
+
+    /// As stored: the measured axes' letters in order.
+    pub fn letters(self) -> String {
+        ["x", "y", "z"]
+            .iter()
+            .zip(self.0)
+            .filter(|(_, m)| *m)
+            .map(|(a, _)| *a)
+            .collect()
+    }
+
+    /// True when all three were measured.
+    pub fn all(self) -> bool {
+        self.0 == [true; 3]
+    }
+}
+
+impl TryFrom<String> for MeasuredAxes {
+    type Error = String;
+
+    fn try_from(s: String) -> Result<Self, String> {
+        let axes = [s.contains('x'), s.contains('y'), s.contains('z')];
+        if s.is_empty() || s.chars().any(|c| !matches!(c, 'x' | 'y' | 'z')) {
+            return Err(format!("{s:?} is not a set of axes"));
+        }
+        Ok(Self(axes))
+    }
+}
+
+impl Serialize for MeasuredAxes {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeSeq;
+        let mut seq = serializer.serialize_seq(None)?;
+        for (name, measured) in ["x", "y", "z"].iter().zip(self.0) {
+            if measured {
+                seq.serialize_element(name)?;
+            }
+        }
+        seq.end()
+    }
+}
+
+/// What a stream holds.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, serde::Deserialize, ToSchema, sqlx::Type,
+)]
+#[serde(rename_all = "snake_case")]
+#[sqlx(type_name = "text", rename_all = "snake_case")]
+pub enum StreamKind {
+    /// Three-axis samples: an accelerometer's signal (every stream before migration 0010).
+    #[default]
+    Samples,
+    /// A human-vibration meter's logged values: per interval a_w, MTVV, VDV and peak
+    /// per axis (`POST /streams/{id}/logged-values`), never samples.
+    LoggedValues,
+}
+
 /// The writable fields of a stream.
 #[derive(Debug, Clone)]
 pub struct StreamFields {
@@ -62,13 +135,15 @@ pub struct StreamFields {
     pub axis_orientation: String,
     /// See [`Stream::calibration`].
     pub calibration: Option<Calibration>,
+    /// See [`Stream::kind`]: set when the stream is created, never changed.
+    pub kind: StreamKind,
 }
 
 /// The stream columns with the stored sample count and time span (one literal, so
 /// `query_as` keeps a `&'static str`).
 macro_rules! select_streams {
     () => {
-        "select t.id, t.session_id, j.study_id, t.placement, nullif(t.label, '') as label, t.sensor_id, t.sample_rate_hz, t.units, \
+        "select t.id, t.session_id, j.study_id, t.placement, nullif(t.label, '') as label, t.sensor_id, t.sample_rate_hz, t.units, t.kind, t.axes, \
          t.axis_orientation, t.created_at, \
          cast(coalesce((select sum(c.sample_count) from sample_chunks c where c.stream_id = t.id), 0) as bigint) as sample_count, \
          (select min(c.t_start_s) from sample_chunks c where c.stream_id = t.id) as t_start_s, \
@@ -81,7 +156,7 @@ macro_rules! select_streams {
 pub async fn create(db: &Db, session_id: i64, f: &StreamFields) -> Result<Stream, sqlx::Error> {
     let id = on_pool!(db, pool => sqlx::query_scalar::<_, i64>(
         "insert into streams (session_id, placement, sensor_id, sample_rate_hz, axis_orientation, created_at, calibration, \
-         content_digest, content_chunks, label) values ($1, $2, $3, $4, $5, $6, $7, $8, 0, $9) returning id",
+         content_digest, content_chunks, label, kind) values ($1, $2, $3, $4, $5, $6, $7, $8, 0, $9, $10) returning id",
     )
     .bind(session_id)
     .bind(&f.placement)
@@ -92,6 +167,7 @@ pub async fn create(db: &Db, session_id: i64, f: &StreamFields) -> Result<Stream
     .bind(f.calibration.as_ref().map(sqlx::types::Json))
     .bind(crate::store::ContentDigest::empty().hex())
     .bind(&f.label)
+    .bind(f.kind)
     .fetch_one(pool)
     .await)?;
     get(db, id).await?.ok_or(sqlx::Error::RowNotFound)
@@ -166,6 +242,30 @@ pub async fn update(db: &Db, id: i64, f: &StreamFields) -> Result<Option<Stream>
     .execute(pool)
     .await.map(|r| r.rows_affected()))?;
     if n == 0 { Ok(None) } else { get(db, id).await }
+}
+
+/// Records the axes an upload measured, on a stream that holds no samples yet.
+pub async fn set_axes(db: &Db, id: i64, axes: MeasuredAxes) -> Result<(), sqlx::Error> {
+    on_pool!(db, pool => sqlx::query(
+        "update streams set axes = $2 where id = $1 \
+         and not exists (select 1 from sample_chunks c where c.stream_id = $1)",
+    )
+    .bind(id)
+    .bind(axes.letters())
+    .execute(pool)
+    .await
+    .map(|_| ()))
+}
+
+/// The axes a stream measured (all three for a stream that does not exist).
+pub async fn axes(db: &Db, id: i64) -> Result<MeasuredAxes, sqlx::Error> {
+    let axes: Option<String> = on_pool!(db, pool => sqlx::query_scalar("select axes from streams where id = $1")
+        .bind(id)
+        .fetch_optional(pool)
+        .await)?;
+    Ok(axes
+        .and_then(|a| MeasuredAxes::try_from(a).ok())
+        .unwrap_or(MeasuredAxes::ALL))
 }
 
 /// Deletes a stream and its samples.

@@ -33,6 +33,7 @@ pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(session_agreement))
         .routes(routes!(apply_agreement_correction))
+        .routes(routes!(store_frequency_response))
 }
 
 /// Pairs compared at most per axis (the first of the two streams' common span): 20
@@ -69,10 +70,13 @@ pub struct SensorAgreement {
     /// The weighting's exposure kind (`hand-arm`, `whole-body`).
     #[schema(value_type = String)]
     pub kind: ExposureKind,
-    /// The common grid's rate (the reference's fitted rate), Hz.
+    /// Whose grid the pairs are on: `reference`, or `test` when the test sensor
+    /// samples faster (the slower record is interpolated onto the faster's grid).
+    pub grid: &'static str,
+    /// The common grid's rate (that record's fitted rate), Hz.
     pub sample_rate_hz: f64,
-    /// The test stream's clock mismatch to the reference, relative, corrected by
-    /// interpolation onto the reference's grid.
+    /// The clock mismatch corrected by the interpolation: the two records' fitted
+    /// rates' ratio over their declared ratio, minus 1.
     pub rate_mismatch_corrected_rel: f64,
     /// Seconds of the common span compared.
     pub compared_s: f64,
@@ -110,10 +114,30 @@ pub(crate) async fn agreement(state: &AppState, id: i64, q: AgreementQuery) -> A
             "is the reference: compare two different streams",
         ));
     }
+    // Only the axes both streams measured are compared.
+    let both = |a: usize| test.axes.0[a] && reference.axes.0[a];
     let axes: Vec<(usize, &'static str)> = match q.axis.as_deref() {
-        None => vec![(0, "x"), (1, "y"), (2, "z")],
-        axis => vec![axis_index(axis)?],
+        None => [(0, "x"), (1, "y"), (2, "z")]
+            .into_iter()
+            .filter(|(a, _)| both(*a))
+            .collect(),
+        axis => {
+            let (a, name) = axis_index(axis)?;
+            if !both(a) {
+                return Err(ApiError::validation(
+                    "axis",
+                    format!("axis {name} is not measured by both streams"),
+                ));
+            }
+            vec![(a, name)]
+        }
     };
+    if axes.is_empty() {
+        return Err(ApiError::validation(
+            "reference",
+            "the two streams measured no axis in common",
+        ));
+    }
     let kind = q.kind.unwrap_or(ExposureKind::HandArm);
     let segment_len = q.segment_len.unwrap_or(1024);
     if !(16..=1 << 20).contains(&segment_len) {
@@ -146,11 +170,16 @@ pub(crate) async fn agreement(state: &AppState, id: i64, q: AgreementQuery) -> A
                 stored_plan(&mut r, r_nominal)?,
                 stored_plan(&mut t, t_nominal)?,
             );
+            let rate =
+                |p: &analysis::timebase::SegmentPlan| p.longest().map_or(0.0, |s| s.sample_rate_hz);
+            let on_test_grid = rate(&plan_t)
+                > rate(&plan_r) * (1.0 + analysis::common_grid::MAX_RATE_MISMATCH_REL);
             let weightings = axis_weightings(kind);
             let mut result = SensorAgreement {
                 test: test_id,
                 reference: reference_id,
                 kind,
+                grid: if on_test_grid { "test" } else { "reference" },
                 sample_rate_hz: 0.0,
                 rate_mismatch_corrected_rel: 0.0,
                 compared_s: 0.0,
@@ -159,20 +188,36 @@ pub(crate) async fn agreement(state: &AppState, id: i64, q: AgreementQuery) -> A
             };
             for (axis, name) in axes {
                 let (mut reference_values, mut test_values) = (Vec::new(), Vec::new());
-                let grid = analysis::common_grid::pair_on_common_grid(
-                    &plan_r,
-                    &mut r,
-                    &plan_t,
-                    &mut t,
-                    axis,
-                    &mut |a, b| {
-                        let room = MAX_AGREEMENT_PAIRS.saturating_sub(reference_values.len());
-                        let take = room.min(a.len());
-                        reference_values.extend_from_slice(&a[..take]);
-                        test_values.extend_from_slice(&b[..take]);
-                        Ok(())
-                    },
-                )?;
+                let mut keep = |reference: &[f64], test: &[f64]| {
+                    let room = MAX_AGREEMENT_PAIRS.saturating_sub(reference_values.len());
+                    let take = room.min(reference.len());
+                    reference_values.extend_from_slice(&reference[..take]);
+                    test_values.extend_from_slice(&test[..take]);
+                    Ok(())
+                };
+                // The slower record is interpolated onto the faster's grid (a 400 Hz
+                // Arduino beside a 1 kHz reference, or the other way round).
+                let grid = if on_test_grid {
+                    analysis::common_grid::pair_on_common_grid_at(
+                        &plan_t,
+                        &mut t,
+                        &plan_r,
+                        &mut r,
+                        t_nominal / r_nominal,
+                        axis,
+                        &mut |test, reference| keep(reference, test),
+                    )?
+                } else {
+                    analysis::common_grid::pair_on_common_grid_at(
+                        &plan_r,
+                        &mut r,
+                        &plan_t,
+                        &mut t,
+                        r_nominal / t_nominal,
+                        axis,
+                        &mut keep,
+                    )?
+                };
                 let sample_rate = analysis::units::SampleRate::new(grid.sample_rate_hz)?;
                 let mut config = AgreementConfig::new(weightings[axis].0);
                 config.segment_len = segment_len;
@@ -233,18 +278,8 @@ async fn apply_agreement_correction(
     Path(id): Path<i64>,
     AppQuery(q): AppQuery<CorrectionQuery>,
 ) -> ApiResult<Json<AppliedCorrection>> {
-    crate::auth::access::require_researcher(&principal)?;
-    authorized_session(&state, &principal, id, Need::Write).await?;
-    let test = session_stream(&state, id, "test", q.test).await?;
-    let sensor_id = test.sensor_id.ok_or_else(|| {
-        ApiError::validation(
-            "test",
-            "the test stream has no registered sensor to calibrate (set its sensor_id)",
-        )
-    })?;
-    let sensor = db::sensors::get(&state.db, sensor_id)
-        .await?
-        .ok_or_else(|| ApiError::validation("test", "the test stream's sensor no longer exists"))?;
+    let (test, sensor) = test_sensor(&state, &principal, id, q.test).await?;
+    let sensor_id = sensor.id;
     let doc = agreement(
         &state,
         id,
@@ -275,6 +310,128 @@ async fn apply_agreement_correction(
     }))
 }
 
+/// The test stream `test` of session `id` and its registered sensor, which a
+/// researcher (or an admin) allowed to write the session is about to change.
+///
+/// # Errors
+/// 403 for another role; 404 for the session; 422 naming `test` when the stream is
+/// not the session's or has no registered sensor.
+async fn test_sensor(
+    state: &AppState,
+    principal: &Principal,
+    id: i64,
+    test: i64,
+) -> ApiResult<(crate::db::streams::Stream, crate::db::sensors::Sensor)> {
+    crate::auth::access::require_researcher(principal)?;
+    authorized_session(state, principal, id, Need::Write).await?;
+    let test = session_stream(state, id, "test", test).await?;
+    let sensor_id = test.sensor_id.ok_or_else(|| {
+        ApiError::validation(
+            "test",
+            "the test stream has no registered sensor (set its sensor_id)",
+        )
+    })?;
+    let sensor = db::sensors::get(&state.db, sensor_id)
+        .await?
+        .ok_or_else(|| ApiError::validation("test", "the test stream's sensor no longer exists"))?;
+    Ok((test, sensor))
+}
+
+/// Which comparison measures the frequency response.
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+#[serde(deny_unknown_fields)]
+pub struct FrequencyResponseQuery {
+    /// The sensor under test, whose registered sensor keeps the response.
+    pub test: i64,
+    /// The reference sensor's stream.
+    pub reference: i64,
+    /// The weighting of the comparison's r.m.s. values (default `hand-arm`; the band
+    /// ratios and H1 are of the unweighted signals).
+    #[param(value_type = Option<String>)]
+    pub kind: Option<ExposureKind>,
+    /// Welch segment length of H1 (default 1024; longer resolves lower frequencies).
+    pub segment_len: Option<usize>,
+}
+
+/// Measures the test stream's sensor's frequency response against the reference
+/// beside it (a sweep or broadband vibration on a shaker): per axis the comparison's
+/// one-third-octave band ratios (sensor / reference) with their coherence and H1
+/// (magnitude, phase, coherence per bin), kept with the sensor
+/// (`GET /sensors/{id}/frequency-response`) and charted on its page. Audit-logged;
+/// researchers and admins.
+#[utoipa::path(post, path = "/api/v1/sessions/{id}/agreement/frequency-response", tag = "analyses",
+    params(("id" = i64, Path, description = "Session id"), FrequencyResponseQuery),
+    responses((status = 201, body = crate::db::sensors::FrequencyResponseRecord), (status = 403, body = Problem),
+        (status = 404, body = Problem), (status = 422, body = Problem)))]
+async fn store_frequency_response(
+    State(state): State<AppState>,
+    principal: Principal,
+    Path(id): Path<i64>,
+    AppQuery(q): AppQuery<FrequencyResponseQuery>,
+) -> ApiResult<(
+    axum::http::StatusCode,
+    Json<crate::db::sensors::FrequencyResponseRecord>,
+)> {
+    let (_, sensor) = test_sensor(&state, &principal, id, q.test).await?;
+    let sensor_id = sensor.id;
+    let doc = agreement(
+        &state,
+        id,
+        AgreementQuery {
+            test: q.test,
+            reference: q.reference,
+            axis: None,
+            kind: q.kind,
+            segment_len: q.segment_len,
+        },
+    )
+    .await?;
+    let response = frequency_response_of(&doc);
+    let record = db::sensors::store_frequency_response(
+        &state.db,
+        sensor_id,
+        (id, q.test, q.reference),
+        &response,
+    )
+    .await?;
+    db::audit::record(
+        &state.db,
+        principal.user_id,
+        "sensor.frequency_response",
+        &format!("sensor:{sensor_id}"),
+        &format!("session={id} test={} reference={}", q.test, q.reference),
+    )
+    .await?;
+    Ok((axum::http::StatusCode::CREATED, Json(record)))
+}
+
+/// The part of an agreement document a sensor keeps as its frequency response.
+fn frequency_response_of(doc: &Value) -> Value {
+    let mut axes = serde_json::Map::new();
+    if let Some(all) = doc["axes"].as_object() {
+        for (axis, a) in all {
+            let h1 = &a["frequency_response"];
+            axes.insert(
+                axis.clone(),
+                json!({
+                    "bands": a["bands"],
+                    "a_w_ratio": a["a_w_ratio"],
+                    "h1": {
+                        "frequency_hz": h1["frequency_hz"], "magnitude": h1["magnitude"],
+                        "phase_rad": h1["phase_rad"], "coherence": h1["coherence"],
+                        "df_hz": h1["df_hz"], "segments": h1["segments"],
+                    },
+                }),
+            );
+        }
+    }
+    json!({
+        "kind": doc["kind"], "sample_rate_hz": doc["sample_rate_hz"], "compared_s": doc["compared_s"],
+        "axes": axes,
+    })
+}
+
 /// The calibration that reads the test sensor's raw values as the reference: the
 /// comparison's correction t' = g·t + o on values read with `read_with`
 /// (t = (raw − o₁) / g₁, or raw), composed into a_true = (raw − o₂) / g₂ with
@@ -282,6 +439,12 @@ async fn apply_agreement_correction(
 fn composed_calibration(doc: &Value, read_with: Option<&Calibration>) -> ApiResult<Calibration> {
     let (mut offset_m_s2, mut gain) = ([0.0; 3], [1.0; 3]);
     for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+        let (o1, g1) = read_with.map_or((0.0, 1.0), |c| (c.offset_m_s2[i], c.gain[i]));
+        if doc["axes"].get(axis).is_none() {
+            // An axis the pair did not both measure keeps the calibration it had.
+            (offset_m_s2[i], gain[i]) = (o1, g1);
+            continue;
+        }
         let correction = &doc["axes"][axis]["correction"];
         let (g, o) = (
             correction["gain"].as_f64(),
@@ -299,7 +462,6 @@ fn composed_calibration(doc: &Value, read_with: Option<&Calibration>) -> ApiResu
                 format!("axis {axis}: the comparison gives no finite correction"),
             ));
         }
-        let (o1, g1) = read_with.map_or((0.0, 1.0), |c| (c.offset_m_s2[i], c.gain[i]));
         gain[i] = g1 / g;
         offset_m_s2[i] = o1 - o * gain[i];
     }

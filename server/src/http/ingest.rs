@@ -11,7 +11,7 @@ use axum::response::Response;
 use serde::Deserialize;
 use serde_json::json;
 
-use super::error::{ApiResult, Problem};
+use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppQuery;
 use super::streams::authorized_stream;
 use crate::auth::Principal;
@@ -101,6 +101,12 @@ async fn ingest(
     ws: WebSocketUpgrade,
 ) -> ApiResult<Response> {
     let stream = authorized_stream(&state, &principal, id, Need::Write).await?;
+    if stream.kind == crate::db::streams::StreamKind::LoggedValues {
+        return Err(ApiError::conflict(
+            "id",
+            "the stream holds a meter's logged values, not samples: ingest into a stream of kind samples",
+        ));
+    }
     let format = q.format.unwrap_or_default();
     Ok(ws
         .max_message_size(MAX_FRAME_BYTES)

@@ -9,6 +9,7 @@ pub mod extract;
 pub mod health;
 pub mod ingest;
 pub mod live;
+pub mod meter_logs;
 pub mod models;
 pub mod openapi;
 pub mod reports;
@@ -159,6 +160,7 @@ pub fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
         .merge(live::router())
         .merge(analyses::router())
         .merge(agreement::router())
+        .merge(meter_logs::router())
         .merge(models::router())
         .merge(reports::router())
         .merge(health::router())

@@ -118,6 +118,9 @@ pub struct CaptureWarning {
 pub struct UploadSummary {
     /// Samples accepted (and stored, unless `dry_run`).
     pub accepted: usize,
+    /// The axes the capture holds (`["x", "y", "z"]` but for a WAV or UFF58 file of
+    /// fewer): the stream measures these.
+    pub axes: Vec<String>,
     /// Rejected lines with their numbers and reasons (the first 100 000).
     pub rejected: Vec<RejectedLine>,
     /// All rejected lines, listed or not.
@@ -179,6 +182,12 @@ impl UploadSummary {
         }
         Self {
             accepted: w.frames,
+            axes: ["x", "y", "z"]
+                .iter()
+                .zip(w.axes)
+                .filter(|(_, m)| *m)
+                .map(|(a, _)| (*a).to_string())
+                .collect(),
             rejected: Vec::new(),
             rejected_count: 0,
             rejected_by_reason: BTreeMap::new(),
@@ -202,6 +211,7 @@ impl UploadSummary {
     fn new(c: &ParsedCapture, stored: bool) -> Self {
         Self {
             accepted: c.accepted,
+            axes: vec!["x".into(), "y".into(), "z".into()],
             rejected: c
                 .rejected
                 .iter()
@@ -266,6 +276,13 @@ impl BodySink for &mut Parser {
     }
 }
 
+impl BodySink for &mut Vec<u8> {
+    async fn take(&mut self, chunk: Bytes) -> ApiResult<()> {
+        self.extend_from_slice(&chunk);
+        Ok(())
+    }
+}
+
 impl BodySink for &mut CaptureUpload {
     async fn take(&mut self, chunk: Bytes) -> ApiResult<()> {
         self.feed(&chunk).await
@@ -274,7 +291,7 @@ impl BodySink for &mut CaptureUpload {
 
 /// Reads the body (raw, or the multipart field `file`) chunk by chunk into `take`,
 /// refusing more than `limit` bytes and a body that sends nothing for `idle`.
-async fn read_body(
+pub(super) async fn read_body(
     request: Request,
     limit: usize,
     idle: std::time::Duration,
@@ -360,6 +377,13 @@ async fn upload_samples(
     request: Request,
 ) -> ApiResult<Json<UploadSummary>> {
     let stream = authorized_stream(&state, &principal, id, Need::Write).await?;
+    if stream.kind == crate::db::streams::StreamKind::LoggedValues {
+        return Err(ApiError::conflict(
+            "id",
+            "the stream holds a meter's logged values: upload them with POST /streams/{id}/logged-values, \
+             and a capture to a stream of kind samples",
+        ));
+    }
     if !q.dry_run && stream.sample_count > 0 {
         return Err(ApiError::conflict(
             "id",
@@ -571,6 +595,10 @@ async fn upload_recording(
     if dry_run {
         return Ok(summary);
     }
+    // The stream holds no samples yet (checked by the upload): it measures what the
+    // file holds.
+    let measured = crate::db::streams::MeasuredAxes(capture.axes);
+    crate::db::streams::set_axes(&state.db, stream.id, measured).await?;
     let dir = state.config.data_dir.join("spool");
     let spool = state
         .run_cpu(move || -> Result<ChunkSpool, SampleError> {
@@ -602,9 +630,9 @@ pub enum SampleFormat {
     /// `{t_s, x_m_s2, y_m_s2, z_m_s2}` arrays.
     #[default]
     Json,
-    /// `t_s,x_m_s2,y_m_s2,z_m_s2` rows.
+    /// `t_s,x_m_s2,y_m_s2,z_m_s2` rows (an axis not measured: empty).
     Csv,
-    /// NumPy `.npy`, float64, shape (n, 4): t_s, x, y, z.
+    /// NumPy `.npy`, float64, shape (n, 4): t_s, x, y, z (NaN for an axis not measured).
     Npy,
 }
 
@@ -628,17 +656,17 @@ pub struct SamplesQuery {
     pub raw: bool,
 }
 
-/// Samples as JSON arrays, in m/s².
+/// Samples as JSON arrays, in m/s²; an axis the stream did not measure is `null`.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct SamplesJson {
     /// Times (s).
     pub t_s: Vec<f64>,
     /// x (m/s²).
-    pub x_m_s2: Vec<f64>,
+    pub x_m_s2: Option<Vec<f64>>,
     /// y (m/s²).
-    pub y_m_s2: Vec<f64>,
+    pub y_m_s2: Option<Vec<f64>>,
     /// z (m/s²).
-    pub z_m_s2: Vec<f64>,
+    pub z_m_s2: Option<Vec<f64>>,
 }
 
 /// A stream's samples, whole or a time window, optionally decimated for plotting;
@@ -655,7 +683,10 @@ async fn download_samples(
     Path(id): Path<i64>,
     AppQuery(q): AppQuery<SamplesQuery>,
 ) -> ApiResult<Response> {
-    authorized_stream(&state, &principal, id, Need::Read).await?;
+    let measured = authorized_stream(&state, &principal, id, Need::Read)
+        .await?
+        .axes
+        .0;
     for (field, v) in [("from_s", q.from_s), ("to_s", q.to_s)] {
         if v.is_some_and(|v| !v.is_finite()) {
             return Err(ApiError::validation(
@@ -685,16 +716,17 @@ async fn download_samples(
     let max_points = q.max_points;
     let response = state
         .run_cpu(move || -> ApiResult<Response> {
-            let block = match max_points {
+            let mut block = match max_points {
                 Some(m) => samples::decimate(&block, m)?,
                 None => block,
             };
+            let [x, y, z] = measured;
             Ok(match format {
                 SampleFormat::Json => Json(SamplesJson {
                     t_s: block.t_s,
-                    x_m_s2: block.x_m_s2,
-                    y_m_s2: block.y_m_s2,
-                    z_m_s2: block.z_m_s2,
+                    x_m_s2: x.then_some(block.x_m_s2),
+                    y_m_s2: y.then_some(block.y_m_s2),
+                    z_m_s2: z.then_some(block.z_m_s2),
                 })
                 .into_response(),
                 SampleFormat::Csv => (
@@ -705,7 +737,7 @@ async fn download_samples(
                             "attachment; filename=\"samples.csv\"",
                         ),
                     ],
-                    samples::to_csv(&block),
+                    samples::to_csv(&block, measured),
                 )
                     .into_response(),
                 SampleFormat::Npy => (
@@ -716,7 +748,19 @@ async fn download_samples(
                             "attachment; filename=\"samples.npy\"",
                         ),
                     ],
-                    Body::from(samples::to_npy(&block)),
+                    Body::from({
+                        // An axis not measured is NaN: numpy's missing value.
+                        for (values, measured) in
+                            [&mut block.x_m_s2, &mut block.y_m_s2, &mut block.z_m_s2]
+                                .into_iter()
+                                .zip(measured)
+                        {
+                            if !measured {
+                                values.iter_mut().for_each(|v| *v = f64::NAN);
+                            }
+                        }
+                        samples::to_npy(&block)
+                    }),
                 )
                     .into_response(),
             })

@@ -23,6 +23,7 @@ pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(list_sensors, create_sensor))
         .routes(routes!(get_sensor, update_sensor, delete_sensor))
+        .routes(routes!(sensor_frequency_responses))
         .merge(
             OpenApiRouter::new()
                 .routes(routes!(calibrate_sensor))
@@ -150,6 +151,34 @@ async fn create_sensor(
     )
     .await?;
     Ok((StatusCode::CREATED, Json(sensor)))
+}
+
+/// A sensor's measured frequency responses, newest first.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct FrequencyResponses {
+    /// The sensor.
+    pub sensor_id: i64,
+    /// Each measurement (`POST /sessions/{id}/agreement/frequency-response`).
+    pub responses: Vec<db::sensors::FrequencyResponseRecord>,
+}
+
+/// The sensor's frequency responses measured against a reference (newest first): per
+/// axis its one-third-octave band ratios with their coherence and H1.
+#[utoipa::path(get, path = "/api/v1/sensors/{id}/frequency-response", tag = "sensors",
+    params(("id" = i64, Path, description = "Sensor id")),
+    responses((status = 200, body = FrequencyResponses), (status = 404, body = Problem)))]
+async fn sensor_frequency_responses(
+    State(state): State<AppState>,
+    _principal: Principal,
+    Path(id): Path<i64>,
+) -> ApiResult<Json<FrequencyResponses>> {
+    db::sensors::get(&state.db, id)
+        .await?
+        .ok_or_else(|| ApiError::not_found("sensor"))?;
+    Ok(Json(FrequencyResponses {
+        sensor_id: id,
+        responses: db::sensors::frequency_responses(&state.db, id).await?,
+    }))
 }
 
 /// A sensor.

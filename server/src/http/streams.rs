@@ -15,7 +15,7 @@ use crate::auth::Principal;
 use crate::auth::access::{self, Need};
 use crate::db::{
     self,
-    streams::{Stream, StreamFields},
+    streams::{Stream, StreamFields, StreamKind},
 };
 use crate::domain::Calibration;
 use crate::state::AppState;
@@ -72,6 +72,10 @@ pub struct StreamInput {
     #[serde(default, deserialize_with = "super::sensors::double_option")]
     #[schema(value_type = Option<Calibration>)]
     pub calibration: Option<Option<Calibration>>,
+    /// `samples` (the default: an accelerometer's signal) or `logged_values` (a
+    /// human-vibration meter's per-interval export, `POST /streams/{id}/logged-values`);
+    /// set on create only.
+    pub kind: Option<StreamKind>,
 }
 
 impl StreamInput {
@@ -89,6 +93,7 @@ impl StreamInput {
                 sample_rate_hz: s.sample_rate_hz,
                 axis_orientation: s.axis_orientation.clone(),
                 calibration: s.calibration.as_ref().map(|j| j.0.clone()),
+                kind: s.kind,
             },
             None => StreamFields {
                 placement: String::new(),
@@ -97,8 +102,18 @@ impl StreamInput {
                 sample_rate_hz: 0.0,
                 axis_orientation: String::new(),
                 calibration: None,
+                kind: StreamKind::Samples,
             },
         };
+        if let Some(kind) = self.kind {
+            if current.is_some_and(|s| s.kind != kind) {
+                return Err(ApiError::validation(
+                    "kind",
+                    "a stream's kind is set when it is created and cannot change",
+                ));
+            }
+            f.kind = kind;
+        }
         if let Some(p) = self.placement {
             let p = text_field("placement", &p, 1, 32)?;
             let placement = crate::placement::Placement::parse(&p)

@@ -1,6 +1,7 @@
 //! Ingestion: parsers for what Arduino sketches print, the time base, the
 //! WebSocket protocol and the serial gateway.
 
+pub mod meter_log;
 pub mod parse;
 pub mod recording;
 pub mod uff;

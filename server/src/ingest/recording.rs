@@ -1,5 +1,5 @@
-//! A recording read whole from a professional chain's file (WAV, UFF58): three
-//! axes in m/s² on the file's uniform time grid, with what the file said.
+//! A recording read whole from a professional chain's file (WAV, UFF58): one to
+//! three axes in m/s² on the file's uniform time grid, with what the file said.
 
 use serde::Serialize;
 
@@ -70,22 +70,29 @@ pub struct Recording {
     pub sample_format: String,
     /// Frames (one sample per axis) read.
     pub frames: usize,
-    /// The factor applied to each axis (x, y, z): m/s² per stored unit.
+    /// The factor applied to each axis (x, y, z): m/s² per stored unit (0: absent).
     pub scale_m_s2_per_unit: [f64; 3],
+    /// The axes (x, y, z) the file holds; an absent one is zero in `samples`.
+    #[serde(skip)]
+    pub axes: [bool; 3],
     /// The samples, m/s², timed from 0.
     #[serde(skip)]
     pub samples: SampleBlock,
 }
 
 impl Recording {
-    /// The resolution of the values, m/s²: x's scale for integer samples (the other
+    /// The resolution of the values, m/s²: the first measured axis's scale for integer samples (the other
     /// axes, when scaled otherwise, are stored as exact values), 10⁻⁶ for floats
     /// (stored as exact values off that grid).
     pub fn quantum_m_s2(&self) -> f64 {
         if self.sample_format.starts_with("float") {
             1e-6
         } else {
-            self.scale_m_s2_per_unit[0].abs()
+            self.scale_m_s2_per_unit
+                .iter()
+                .zip(self.axes)
+                .find(|(_, m)| *m)
+                .map_or(1e-6, |(s, _)| s.abs())
         }
     }
 

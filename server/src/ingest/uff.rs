@@ -1,6 +1,6 @@
 //! Universal File Format dataset 58 (function at nodal DOF), ASCII and binary
 //! (58b): the exchange format of modal and vibration test software. A recording is
-//! three time-response functions, one per axis, told apart by their response
+//! one to three time-response functions, one per axis (an axis without one is absent), told apart by their response
 //! direction; each in the unit its header names.
 //!
 //! ```text
@@ -110,18 +110,11 @@ pub fn read_uff58(bytes: &[u8]) -> Result<Recording, UffError> {
         }
         axes[axis] = Some(f);
     }
-    let [Some(x), Some(y), Some(z)] = axes else {
-        let missing: Vec<&str> = (0..3)
-            .filter(|a| axes[*a].is_none())
-            .map(|a| ["x", "y", "z"][a])
-            .collect();
-        return Err(err(format!(
-            "no function for axis {}: a stream holds x, y and z (single-axis records are not stored yet)",
-            missing.join(", ")
-        )));
-    };
+    let measured = axes.map(|a| a.is_some());
+    let present: Vec<&Function> = axes.iter().flatten().copied().collect();
+    let x = present[0];
     let n = x.values.len();
-    for f in [y, z] {
+    for f in &present[1..] {
         if f.values.len() != n {
             return Err(err(format!(
                 "the functions differ in length ({} and {} points)",
@@ -140,22 +133,31 @@ pub fn read_uff58(bytes: &[u8]) -> Result<Recording, UffError> {
         return Err(err("the functions hold no points"));
     }
     let sample_rate_hz = 1.0 / x.dx_s;
-    let scaled = |f: &Function| -> Vec<f64> {
-        let s = f.factor * f64::from(f.direction.signum());
-        f.values.iter().map(|v| v * s).collect()
+    // An axis no function measures is absent: zero, and so marked.
+    let scaled = |f: Option<&Function>| -> Vec<f64> {
+        match f {
+            Some(f) => {
+                let s = f.factor * f64::from(f.direction.signum());
+                f.values.iter().map(|v| v * s).collect()
+            }
+            None => vec![0.0; n],
+        }
     };
+    let [fx, fy, fz] = axes;
     Ok(Recording {
         format: if x.binary { "uff58b" } else { "uff58" }.into(),
         sample_rate_hz,
         channels: functions.len() as u16,
         sample_format: if x.double { "float64" } else { "float32" }.into(),
         frames: n,
-        scale_m_s2_per_unit: [x, y, z].map(|f| f.factor * f64::from(f.direction.signum())),
+        scale_m_s2_per_unit: axes
+            .map(|f| f.map_or(0.0, |f| f.factor * f64::from(f.direction.signum()))),
+        axes: measured,
         samples: SampleBlock {
             t_s: (0..n).map(|k| k as f64 / sample_rate_hz).collect(),
-            x_m_s2: scaled(x),
-            y_m_s2: scaled(y),
-            z_m_s2: scaled(z),
+            x_m_s2: scaled(fx),
+            y_m_s2: scaled(fy),
+            z_m_s2: scaled(fz),
         },
     })
 }
@@ -507,7 +509,9 @@ mod tests {
         let file = dataset(1, 9_999_999_999, &[1.0, 2.0]);
         let e = read_uff58(file.as_bytes()).unwrap_err();
         assert!(e.0.contains("values for"), "{e}");
-        let e = read_uff58(dataset(1, 2, &[1.0, 2.0]).as_bytes()).unwrap_err();
-        assert!(e.0.contains("axis y, z"), "{e}");
+        // One function: a single-axis recording, y and z absent.
+        let one = read_uff58(dataset(1, 2, &[1.0, 2.0]).as_bytes()).unwrap();
+        assert_eq!(one.axes, [true, false, false]);
+        assert_eq!(one.samples.y_m_s2, vec![0.0, 0.0]);
     }
 }

@@ -10,8 +10,8 @@
 //! t_k      = k / sample_rate           the file's rate, from its header
 //! ```
 //!
-//! Every axis must be mapped: a stream holds three axes (single-axis records are
-//! not stored yet).
+//! One, two or three axes may be mapped: an axis no channel carries is absent
+//! from the stream (stored as zero, read as null, left out of a_hv with a warning).
 
 pub use super::recording::{Recording, RecordingError};
 use crate::store::SampleBlock;
@@ -44,18 +44,25 @@ impl std::str::FromStr for ChannelMap {
             });
         }
         for axis in 0..3 {
-            match axes.iter().filter(|a| **a == Some(axis)).count() {
-                1 => {}
-                0 => {
-                    return Err(format!(
-                        "axis {} is not mapped: a stream holds x, y and z (single-axis records are not stored yet)",
-                        ["x", "y", "z"][axis]
-                    ));
-                }
-                _ => return Err(format!("axis {} is mapped twice", ["x", "y", "z"][axis])),
+            if axes.iter().filter(|a| **a == Some(axis)).count() > 1 {
+                return Err(format!("axis {} is mapped twice", ["x", "y", "z"][axis]));
             }
         }
+        if axes.iter().all(Option::is_none) {
+            return Err("no channel is mapped to an axis: give x, y or z for at least one".into());
+        }
         Ok(Self(axes))
+    }
+}
+
+impl ChannelMap {
+    /// The axes (x, y, z) some channel carries.
+    pub fn measured(&self) -> [bool; 3] {
+        let mut measured = [false; 3];
+        for axis in self.0.iter().flatten() {
+            measured[*axis] = true;
+        }
+        measured
     }
 }
 
@@ -248,6 +255,7 @@ pub fn read_wav(bytes: &[u8], options: &WavOptions) -> Result<Recording, Recordi
         sample_format: sample_format.to_string(),
         frames,
         scale_m_s2_per_unit: axis_scales,
+        axes: map.measured(),
         samples: block,
     })
 }
@@ -323,7 +331,20 @@ mod tests {
         let e = read_wav(&four, &WavOptions::default()).unwrap_err();
         assert_eq!(e.field, "channels");
         assert!(e.message.contains("x,y,z,-"), "{e}");
-        assert!("x,y".parse::<ChannelMap>().unwrap_err().contains("axis z"));
+        assert_eq!(
+            "x,y".parse::<ChannelMap>().unwrap().measured(),
+            [true, true, false]
+        );
+        assert_eq!(
+            "-,z".parse::<ChannelMap>().unwrap().measured(),
+            [false, false, true]
+        );
+        assert!(
+            "-,-"
+                .parse::<ChannelMap>()
+                .unwrap_err()
+                .contains("no channel")
+        );
         assert!(
             "x,x,y,z"
                 .parse::<ChannelMap>()

@@ -298,6 +298,57 @@ async fn a_reference_sensor_beside_the_arduino(app: TestApp) {
         .unwrap(),
     };
     assert!(detail.starts_with("reference_comparison"), "{detail}");
+
+    // The pair measures the Arduino's frequency response, kept with its sensor: |H1|
+    // 1.1 in every coherent band of the multisines (8–200 Hz), newest first; the
+    // bands holding a tone (coherence ≥ 0.999) are what a sweep measures.
+    let (s, record) = app
+        .call(
+            Some(&admin),
+            Method::POST,
+            &format!(
+                "/api/v1/sessions/{session}/agreement/frequency-response?test={arduino}&reference={reference}"
+            ),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::CREATED, "{record}");
+    assert_eq!(record["sensor_id"], sensor);
+    let (s, kept) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/sensors/{sensor}/frequency-response"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{kept}");
+    let responses = kept["responses"].as_array().unwrap();
+    assert_eq!(responses.len(), 1);
+    assert_eq!(responses[0]["test_stream_id"], arduino);
+    for axis in ["x", "y", "z"] {
+        let r = &responses[0]["response"]["axes"][axis];
+        let coherent: Vec<f64> = r["bands"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|b| f(&b["coherence"]) >= 0.999 && (8.0..=200.0).contains(&f(&b["nominal_hz"])))
+            .map(|b| f(&b["h1_magnitude"]))
+            .collect();
+        assert!(coherent.len() >= 10, "{axis}: {r}");
+        for ratio in coherent {
+            assert!(
+                (ratio / 1.1 - 1.0).abs() < 0.01,
+                "{axis}: band |H1| {ratio} in {}",
+                r["bands"]
+            );
+        }
+        let h1 = &r["h1"];
+        assert_eq!(
+            h1["magnitude"].as_array().unwrap().len(),
+            h1["frequency_hz"].as_array().unwrap().len()
+        );
+    }
     // A test stream without a sensor has nothing to calibrate.
     let (s, e) = app
         .call(
@@ -456,3 +507,83 @@ async fn the_demo_comparison_is_reported(app: TestApp) {
     }
 }
 on_both_backends!(the_demo_comparison_is_reported);
+
+/// Band-limited multisine (8–80 Hz, below a 400 Hz board's Nyquist), m/s².
+fn slow_vibration(axis: usize, t: f64) -> f64 {
+    [8.0, 16.0, 31.5, 50.0, 80.0]
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            (1.0 + 0.3 * i as f64)
+                * (TAU * f * (1.0 + 0.02 * axis as f64) * t + i as f64 + axis as f64).sin()
+        })
+        .sum()
+}
+
+/// A 400 Hz Arduino beside a 1 kHz reference: the Arduino interpolated onto the
+/// reference's grid gives the ratio 1.1 and the 30 ms lag; compared the other way
+/// round (the 1 kHz record as the test) the pairs are on the test's grid.
+async fn sensors_of_different_rates(app: TestApp) {
+    let admin = app.admin_token().await;
+    let session = app.new_session(&admin, "different rates").await;
+    let mut ids = Vec::new();
+    for (label, rate, gain, delay) in [
+        ("reference", 1000.0, 1.0, 0.0),
+        ("arduino", 400.0, 1.1, 0.03),
+    ] {
+        let (s, stream) = stream_at(
+            &app,
+            &admin,
+            session,
+            json!({"placement": "elbow", "label": label, "sample_rate_hz": rate}),
+        )
+        .await;
+        assert_eq!(s, StatusCode::CREATED, "{stream}");
+        let id = stream["id"].as_i64().unwrap();
+        let mut csv = String::from("t_s,x_m_s2,y_m_s2,z_m_s2\n");
+        for k in 0..(30.0 * rate) as usize {
+            let t = k as f64 / rate;
+            let v: Vec<f64> = (0..3)
+                .map(|a| gain * slow_vibration(a, t - delay))
+                .collect();
+            writeln!(csv, "{t:.6},{:.5},{:.5},{:.5}", v[0], v[1], v[2] + 9.81).unwrap();
+        }
+        upload(&app, &admin, id, csv.into_bytes()).await;
+        ids.push(id);
+    }
+    let (reference, arduino) = (ids[0], ids[1]);
+    for (test, reference, grid, ratio, lag) in [
+        (arduino, reference, "reference", 1.1, 0.03),
+        (reference, arduino, "test", 1.0 / 1.1, -0.03),
+    ] {
+        let (s, doc) = app
+            .call(
+                Some(&admin),
+                Method::GET,
+                &format!("/api/v1/sessions/{session}/agreement?test={test}&reference={reference}"),
+                None,
+            )
+            .await;
+        assert_eq!(s, StatusCode::OK, "{doc}");
+        assert_eq!(doc["grid"], grid, "{doc}");
+        assert!(
+            (f(&doc["sample_rate_hz"]) - 1000.0).abs() < 1.0,
+            "{}",
+            doc["sample_rate_hz"]
+        );
+        for axis in ["x", "y", "z"] {
+            let a = &doc["axes"][axis];
+            assert!(
+                (f(&a["a_w_ratio"]) / ratio - 1.0).abs() < 0.01,
+                "{grid} {axis}: {}",
+                a["a_w_ratio"]
+            );
+            assert!(
+                (f(&a["lag_s"]) - lag).abs() <= 1.0 / 400.0,
+                "{grid} {axis}: lag {}",
+                a["lag_s"]
+            );
+        }
+    }
+}
+on_both_backends!(sensors_of_different_rates);

@@ -415,8 +415,19 @@ impl TestApp {
         query: &str,
         body: Vec<u8>,
     ) -> (StatusCode, Value) {
+        self.post_body(
+            token,
+            &format!("/api/v1/streams/{stream}/samples?{query}"),
+            body,
+        )
+        .await
+    }
+
+    /// `POST path` with `body` as it is (a file's bytes, not JSON): the status and the
+    /// JSON answer.
+    pub async fn post_body(&self, token: &str, path: &str, body: Vec<u8>) -> (StatusCode, Value) {
         let r = Client::new()
-            .post(self.url(&format!("/api/v1/streams/{stream}/samples?{query}")))
+            .post(self.url(path))
             .bearer_auth(token)
             .body(body)
             .send()

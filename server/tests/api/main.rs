@@ -10,6 +10,7 @@ mod crud;
 mod exporters;
 mod helpers;
 mod ingest;
+mod meter_logs;
 mod openapi;
 mod placements;
 mod replicas;

@@ -218,3 +218,158 @@ async fn wav_files_of_every_sample_format(app: TestApp) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 on_both_backends!(wav_files_of_every_sample_format);
+
+/// A WAV file of fewer axes: a single-axis (z) and a two-axis (x, y) recording make
+/// streams whose missing axes are absent: `null` in the JSON download, empty in the
+/// CSV, zero in the exposure (even under a calibration with offsets), left out of
+/// a_hv with the ISO 5349-1 warning; `vibrolab analyze` says the same.
+async fn wav_files_of_one_and_two_axes(app: TestApp) {
+    let admin = app.admin_token().await;
+    let dir = std::env::temp_dir().join(format!("vibrolab-wav-axes-{}", app.backend_name()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let wh = |axis: usize| {
+        let (f, amplitude) = SINES[axis];
+        amplitude / SQRT_2 * Weighting::Wh.magnitude(Hertz::new(f).unwrap())
+    };
+    for (name, map, channels, measured) in [
+        ("z only", vec![Some(2)], "z", vec!["z"]),
+        (
+            "x and y",
+            vec![Some(0), None, Some(1)],
+            "x,-,y",
+            vec!["x", "y"],
+        ),
+    ] {
+        let session = app.new_session(&admin, &format!("wav axes {name}")).await;
+        let stream = app
+            .create(
+                &admin,
+                &format!("/api/v1/sessions/{session}/streams"),
+                json!({"placement": "handle", "sample_rate_hz": 1000, "calibration": {
+                    "offset_m_s2": [0.5, 0.5, 0.5], "gain": [1.0, 1.0, 1.0],
+                    "date": "2026-12-01", "method": "six_position"}}),
+            )
+            .await;
+        let bytes = wav(0, &map, &vec![1.0; map.len()]);
+        let query = format!("channels={channels}");
+        let (status, summary) = app
+            .post_samples(&admin, stream, &query, bytes.clone())
+            .await;
+        assert_eq!(status, StatusCode::OK, "{name}: {summary}");
+        assert_eq!(summary["axes"], json!(measured), "{name}: {summary}");
+        let (_, s) = app
+            .call(
+                Some(&admin),
+                Method::GET,
+                &format!("/api/v1/streams/{stream}"),
+                None,
+            )
+            .await;
+        assert_eq!(s["axes"], json!(measured), "{name}: {s}");
+
+        let (_, samples) = app
+            .call(
+                Some(&admin),
+                Method::GET,
+                &format!("/api/v1/streams/{stream}/samples?to_s=0.01"),
+                None,
+            )
+            .await;
+        for axis in ["x", "y", "z"] {
+            let column = &samples[format!("{axis}_m_s2")];
+            assert_eq!(
+                column.is_null(),
+                !measured.contains(&axis),
+                "{name} {axis}: {samples}"
+            );
+        }
+        let csv = reqwest::Client::new()
+            .get(app.url(&format!(
+                "/api/v1/streams/{stream}/samples?format=csv&to_s=0.01"
+            )))
+            .bearer_auth(&admin)
+            .send()
+            .await
+            .unwrap()
+            .text()
+            .await
+            .unwrap();
+        let row: Vec<&str> = csv.lines().nth(2).unwrap().split(',').collect();
+        for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+            assert_eq!(
+                row[i + 1].is_empty(),
+                !measured.contains(axis),
+                "{name}: {csv}"
+            );
+        }
+
+        let doc = app.hand_arm_exposure(&admin, stream).await;
+        let mut sum = 0.0;
+        for (i, axis) in ["x", "y", "z"].iter().enumerate() {
+            if measured.contains(axis) {
+                assert_within(&format!("{name} {axis}"), a_w(&doc, axis), wh(i), 0.015);
+                sum += wh(i).powi(2);
+            } else {
+                assert_eq!(
+                    a_w(&doc, axis),
+                    0.0,
+                    "{name} {axis}: an absent axis reads zero"
+                );
+            }
+        }
+        assert_within(
+            &format!("{name} a_hv"),
+            doc["a_hv_m_s2"].as_f64().unwrap(),
+            sum.sqrt(),
+            0.015,
+        );
+        let warning = doc["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|w| w["code"] == "axes_not_measured")
+            .unwrap_or_else(|| panic!("{name}: no axes warning in {doc}"));
+        assert!(
+            warning["message"].as_str().unwrap().contains("1.0 to 1.7"),
+            "{warning}"
+        );
+
+        // `vibrolab analyze` of the same file: the same a_hv, the same warning.
+        let file = dir.join(format!("{}.wav", name.replace(' ', "-")));
+        std::fs::write(&file, &bytes).unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_vibrolab"))
+            .args([
+                "analyze",
+                &file.display().to_string(),
+                "--json",
+                "--channels",
+                channels,
+            ])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let cli: Value = serde_json::from_slice(&out.stdout).unwrap();
+        assert_within(
+            &format!("{name} CLI a_hv"),
+            cli["a_hv_m_s2"].as_f64().unwrap(),
+            doc["a_hv_m_s2"].as_f64().unwrap(),
+            1e-9,
+        );
+        let codes: Vec<&Value> = cli["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| &w["code"])
+            .collect();
+        assert!(
+            codes.contains(&&json!("axes_not_measured")),
+            "{name}: {cli}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+on_both_backends!(wav_files_of_one_and_two_axes);

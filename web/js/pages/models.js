@@ -5,6 +5,9 @@ import { api, all } from '../api.js';
 import { page, esc, num, showError, options } from '../ui.js';
 import { chart } from '../chart.js';
 
+/** A template's generalised coordinates, from its `dofs` text (`theta1_rad, theta2_rad: bar rotations, rad`). */
+const dofNames = (t) => (t?.dofs ?? '').split(':')[0].split(',').map((d) => d.trim()).filter(Boolean);
+
 // Template parameter ← subject anthropometry field, where the names differ.
 const FROM_SUBJECT = { upper_arm_mass_kg: 'arm_mass_kg', upper_arm_length_m: 'arm_length_m' };
 
@@ -174,7 +177,9 @@ export async function view() {
         fit: names.map((name) => ({ name })),
         measurement: { frequency_hz: pick(t.frequency_hz), magnitude: pick(t.magnitude), coherence: pick(t.coherence) },
         input: 'template_base',
-        output_dof: Math.max(0, (current()?.dofs.split(',').length ?? 1) - 1),
+        // The last generalised coordinate named before the description's colon (the page
+        // used to count every comma of the text, one DOF too many).
+        output_dof: Math.max(0, dofNames(current()).length - 1),
       });
       const fitted = r.parameters ?? r.fitted ?? {};
       cout.innerHTML = `<h4>Fit</h4><table class="kv"><tbody>${Object.entries(fitted)

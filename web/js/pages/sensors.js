@@ -2,6 +2,9 @@
 // capture (POST /sensors/{id}/calibration, multipart "file"; ?dry_run=true previews).
 import { api, all, upload } from '../api.js';
 import { page, esc, num, date, onSubmit, showError } from '../ui.js';
+import { chart } from '../chart.js';
+
+const AXIS_COLORS = { x: '#1f6feb', y: '#d1242f', z: '#1a7f37' };
 
 const calText = (c) =>
   c ? `offset ${c.offset_m_s2.map((v) => num(v, 3)).join(' / ')} m/s², gain ${c.gain.map((v) => num(v, 4)).join(' / ')} (${esc(c.method)}, ${esc(c.date)})` : 'not calibrated';
@@ -32,12 +35,18 @@ export async function list() {
 const POSITIONS = ['+x up', '−x up', '+y up', '−y up', '+z up', '−z up'];
 
 export async function detail(id) {
-  const s = await api('GET', `/sensors/${id}`);
+  const [s, fr] = await Promise.all([api('GET', `/sensors/${id}`), api('GET', `/sensors/${id}/frequency-response`)]);
+  const latest = fr.responses[0];
   const main = page(
     `Sensor ${s.serial}`,
     `<p><a href="#/sensors">← All sensors</a> · ${esc(s.model)}, ±${num(s.range_g, 0)} g, ${esc(s.resolution)}, registered ${date(s.created_at)}</p>
     <section class="panel"><h3>Current calibration</h3><p id="current">${calText(s.calibration)}</p>
       ${s.calibration ? '<button type="button" id="clear" class="secondary">Clear calibration</button>' : ''}</section>
+    <section class="panel" aria-labelledby="fr-title"><h3 id="fr-title">Frequency response</h3>
+      ${latest
+        ? `<p class="hint">Measured ${date(latest.created_at)} against the reference beside it (<a href="#/sessions/${latest.session_id}/agreement">session #${latest.session_id}</a>): |H1|, sensor per unit reference, per one-third-octave band where the two are coherent (γ² ≥ 0.5)${fr.responses.length > 1 ? `; ${fr.responses.length - 1} earlier measurement(s) kept` : ''}.</p><div class="chart" id="frequency-response"></div>`
+        : '<p class="hint">Not measured: compare the sensor with a reference beside it on a shaker sweep (a session\'s sensor agreement page) and keep the response there.</p>'}
+    </section>
     <section class="panel" aria-labelledby="wizard-title"><h3 id="wizard-title">Six-position calibration</h3>
       <ol class="steps">
         <li>Record one capture with the sensor resting still in each of the six positions in turn, a few seconds each:
@@ -54,6 +63,20 @@ export async function detail(id) {
       <div id="cal-result" aria-live="polite"></div>
     </section>`,
   );
+  if (latest) {
+    const axes = Object.entries(latest.response.axes);
+    const bands = axes[0]?.[1].bands.map((b) => b.nominal_hz) ?? [];
+    await chart(main.querySelector('#frequency-response'), {
+      xLabel: 'frequency (Hz)',
+      yLabel: '|H1| sensor / reference',
+      logX: true,
+      series: axes.map(([axis]) => ({ label: `|H1| ${axis}`, color: AXIS_COLORS[axis], points: true, width: 1.5 })),
+      data: [bands, ...axes.map(([, x]) => bands.map((f) => {
+        const b = x.bands.find((c) => c.nominal_hz === f);
+        return b && b.coherence >= 0.5 ? b.h1_magnitude : null;
+      }))],
+    });
+  }
   const form = main.querySelector('#wizard');
   const out = main.querySelector('#cal-result');
   const bar = main.querySelector('progress');

@@ -36,7 +36,7 @@ export async function view(id) {
     const section = document.createElement('section');
     section.className = 'panel stream';
     section.setAttribute('aria-labelledby', `stream-${st.id}-title`);
-    section.innerHTML = `<h3 id="stream-${st.id}-title">${esc(st.placement)}${st.label ? ` (${esc(st.label)})` : ''} <span class="meta">stream #${st.id} · ${st.sample_count} samples at ${num(st.sample_rate_hz, 0)} Hz${st.axis_orientation ? ` · ${esc(st.axis_orientation)}` : ''}</span></h3>
+    section.innerHTML = `<h3 id="stream-${st.id}-title">${esc(st.placement)}${st.label ? ` (${esc(st.label)})` : ''} <span class="meta">stream #${st.id} · ${st.sample_count} samples at ${num(st.sample_rate_hz, 0)} Hz${st.axes && st.axes.length < 3 ? ` · axes ${st.axes.join(', ')} only` : ''}${st.axis_orientation ? ` · ${esc(st.axis_orientation)}` : ''}</span></h3>
       <div class="stream-grid">
         <div class="exposure card" aria-live="polite"><p class="pending">computing exposure…</p></div>
         <div class="chart-box wide">
@@ -54,6 +54,11 @@ export async function view(id) {
         <div class="chart-box wide"><h4>Spectrogram (z)</h4><div class="chart spectrogram"></div><p class="hint sg-info"></p></div>
       </div>`;
     panels.append(section);
+    if (st.kind === 'logged_values') {
+      section.querySelector('.meta').textContent = `stream #${st.id} · a meter's logged values`;
+      section.querySelector('.stream-grid').innerHTML = `<p class="hint">A human-vibration meter's per-interval values: compared with the sensors beside it on the <a href="#/sessions/${id}/agreement">sensor agreement</a> page; <a href="/api/v1/streams/${st.id}/logged-values?format=csv">download (CSV)</a>.</p>`;
+      continue;
+    }
     if (!st.sample_count) {
       section.querySelector('.stream-grid').innerHTML = '<p class="hint">No samples yet.</p>';
       continue;
@@ -256,7 +261,8 @@ async function timeSeries(st, section) {
   let rate = st.sample_rate_hz;
   const load = async (from, to) => {
     const d = await api('GET', `/streams/${st.id}/samples${qs({ format: 'json', max_points: POINTS, from_s: from, to_s: to })}`);
-    return [d.t_s, d.x_m_s2, d.y_m_s2, d.z_m_s2];
+    // An axis the stream did not measure is null: plotted as a gap.
+    return [d.t_s, ...[d.x_m_s2, d.y_m_s2, d.z_m_s2].map((a) => a ?? d.t_s.map(() => null))];
   };
   const show = async (from, to) => {
     try {
@@ -272,7 +278,7 @@ async function timeSeries(st, section) {
         plot = await chart(box, {
           xLabel: 'time (s)',
           yLabel: 'm/s²',
-          series: [{ label: 'x' }, { label: 'y' }, { label: 'z' }],
+          series: ['x', 'y', 'z'].map((a) => ({ label: (st.axes ?? ['x', 'y', 'z']).includes(a) ? a : `${a} (not measured)` })),
           data,
           cursor: { drag: { x: true, y: false, setScale: false } },
           hooks: {
