@@ -236,10 +236,25 @@ await step('upload two captures by drag and drop: preview with rejected lines, t
   assert(/Preview \(nothing stored yet\)/.test(csvPreview), 'preview says nothing is stored');
   assert(/Rejected lines/.test(csvPreview) && /\b1\b/.test(csvPreview), `rejected first line listed: ${csvPreview.slice(0, 300)}`);
   const streams = await api('GET', `/sessions/${sessionId}/streams`);
-  assert(streams.length === 2 && streams.every((s) => s.sample_count === 0), 'preview stored no samples');
+  assert(streams.length === 0, `a preview creates nothing: ${streams.length} streams`);
   await screenshot('upload-preview');
+  // Declared at a fraction of the rate its timestamps give, the CSV asks before Commit.
+  const timed = rows.nth(1);
+  await timed.getByLabel('Nominal rate (Hz)').fill('50');
+  await timed.getByRole('button', { name: 'Preview' }).click();
+  await timed.locator('.preview').waitFor();
+  await timed.getByRole('button', { name: 'Commit' }).click();
+  await timed.locator('.rate-mismatch').waitFor();
+  assert((await api('GET', `/sessions/${sessionId}/streams`)).length === 0, 'the question stores nothing');
+  await screenshot('upload-rate-mismatch');
+  await timed.getByLabel('Nominal rate (Hz)').fill('400');
+  await timed.getByRole('button', { name: 'Preview' }).click();
+  await timed.locator('.preview').waitFor();
   for (let i = 0; i < files.length; i++) {
     await rows.nth(i).getByRole('button', { name: 'Commit' }).click();
+    // A capture whose timestamps disagree with the declared rate is committed on the second ask.
+    const again = rows.nth(i).getByRole('button', { name: 'Commit anyway' });
+    if (await again.count()) await again.click();
     await rows.nth(i).locator('.stored').waitFor();
     assert((await rows.nth(i).locator('progress').evaluate((p) => p.value)) === 1, 'progress complete');
   }

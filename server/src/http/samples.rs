@@ -33,6 +33,7 @@ use crate::telemetry::Metrics;
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(upload_samples, download_samples))
+        .routes(routes!(preview_capture))
         .layer(DefaultBodyLimit::disable())
 }
 
@@ -91,6 +92,9 @@ pub struct UploadQuery {
     /// Parse and report only; store nothing (the upload preview).
     #[serde(default)]
     pub dry_run: bool,
+    /// `POST /captures/preview` only: the nominal rate to read the capture at (a
+    /// stream's upload uses the stream's).
+    pub sample_rate_hz: Option<f64>,
 }
 
 /// A rejected line of the capture.
@@ -390,6 +394,62 @@ async fn upload_samples(
             "the stream already holds samples; create another stream for another capture",
         ));
     }
+    if q.sample_rate_hz.is_some() {
+        return Err(ApiError::validation(
+            "sample_rate_hz",
+            "a stream's upload reads the capture at the stream's nominal rate: set it on the stream",
+        ));
+    }
+    let rate = stream.sample_rate_hz;
+    receive_capture(&state, &principal, Some(&stream), rate, q, request)
+        .await
+        .map(Json)
+}
+
+/// Parses a capture without a stream and stores nothing: the upload summary a
+/// stream's upload would answer (`dry_run=true`), so that a preview leaves nothing
+/// behind; `sample_rate_hz` is the nominal rate to read it at (default 400 Hz).
+#[utoipa::path(post, path = "/api/v1/captures/preview", tag = "streams",
+    params(UploadQuery),
+    request_body(content = String, description = "The capture (text/plain, CSV, WAV, UFF58 or multipart field `file`)", content_type = "text/plain"),
+    responses(
+        (status = 200, body = UploadSummary, description = "Parsed; nothing stored"),
+        (status = 401, body = Problem), (status = 408, body = Problem), (status = 413, body = Problem),
+        (status = 422, body = Problem)))]
+async fn preview_capture(
+    State(state): State<AppState>,
+    principal: Principal,
+    AppQuery(mut q): AppQuery<UploadQuery>,
+    request: Request,
+) -> ApiResult<Json<UploadSummary>> {
+    let rate = q.sample_rate_hz.take().unwrap_or(DEFAULT_PREVIEW_RATE_HZ);
+    if !(rate.is_finite() && rate > 0.0 && rate <= 100_000.0) {
+        return Err(ApiError::validation(
+            "sample_rate_hz",
+            "must be between 0 and 100000 Hz",
+        ));
+    }
+    q.dry_run = true;
+    receive_capture(&state, &principal, None, rate, q, request)
+        .await
+        .map(Json)
+}
+
+/// The nominal rate a preview reads a capture at when none is given (an Arduino
+/// sketch's usual ADXL345 rate).
+const DEFAULT_PREVIEW_RATE_HZ: f64 = 400.0;
+
+/// Reads a capture's body and parses it at `nominal_hz`; stores it into `stream`
+/// unless `q.dry_run` (a preview has no stream and is always a dry run).
+async fn receive_capture(
+    state: &AppState,
+    principal: &Principal,
+    stream: Option<&crate::db::streams::Stream>,
+    nominal_hz: f64,
+    q: UploadQuery,
+    request: Request,
+) -> ApiResult<UploadSummary> {
+    let dry_run = q.dry_run || stream.is_none();
     let requested = q.format.unwrap_or(CaptureFormat::Text(FormatChoice::Auto));
     let wav_options = wav_options(&q)?;
     let options = ParseOptions {
@@ -399,14 +459,14 @@ async fn upload_samples(
         },
         units: q.units,
         scale: q.scale,
-        nominal_rate: analysis::units::SampleRate::new(stream.sample_rate_hz).ok(),
+        nominal_rate: analysis::units::SampleRate::new(nominal_hz).ok(),
         ..Default::default()
     };
     let started = std::time::Instant::now();
     let upload = CaptureUpload::new(
         state.clone(),
         Parser::new(options),
-        !q.dry_run,
+        !dry_run,
         &state.config.data_dir.join("spool"),
     )?;
     let mut sink = UploadSink::new(requested, upload);
@@ -421,16 +481,15 @@ async fn upload_samples(
         UploadSink::File(kind, bytes) => {
             let requested = requested != CaptureFormat::Text(FormatChoice::Auto);
             return upload_recording(
-                &state,
-                &principal,
-                &stream,
+                state,
+                principal,
+                stream.filter(|_| !dry_run),
+                nominal_hz,
                 (kind, bytes),
                 wav_options,
                 requested,
-                q.dry_run,
             )
-            .await
-            .map(Json);
+            .await;
         }
         UploadSink::Text(upload) => upload,
         UploadSink::Sniffing { .. } | UploadSink::Lost => {
@@ -444,7 +503,7 @@ async fn upload_samples(
     } = upload.finish().await?;
     Metrics::add(&state.metrics.lines_rejected, capture.rejected_count);
     let Some(spool) = spool.filter(|_| capture.accepted > 0) else {
-        return Ok(Json(UploadSummary::new(&capture, false)));
+        return Ok(UploadSummary::new(&capture, false));
     };
     if let Some(w) = capture
         .warnings
@@ -459,9 +518,12 @@ async fn upload_samples(
             "the capture has no time base; set the stream's nominal sample rate",
         ));
     }
+    let Some(stream) = stream else {
+        return Err(ApiError::internal("a preview has no spool"));
+    };
     let summary = UploadSummary::new(&capture, true);
-    store_spool(&state, &principal, id, spool, started).await?;
-    Ok(Json(summary))
+    store_spool(state, principal, stream.id, spool, started).await?;
+    Ok(summary)
 }
 
 /// Stores a parsed upload's spool in one transaction, with the stream's calibration
@@ -580,21 +642,21 @@ impl BodySink for &mut UploadSink {
 async fn upload_recording(
     state: &AppState,
     principal: &Principal,
-    stream: &crate::db::streams::Stream,
+    into: Option<&crate::db::streams::Stream>,
+    declared_hz: f64,
     (kind, bytes): (RecordingFile, Vec<u8>),
     options: WavOptions,
     requested: bool,
-    dry_run: bool,
 ) -> ApiResult<UploadSummary> {
     let started = std::time::Instant::now();
     let capture = state
         .run_cpu(move || kind.read(&bytes, &options))
         .await?
         .map_err(|e| ApiError::validation(e.field, e.message))?;
-    let mut summary = UploadSummary::of_recording(&capture, requested, stream.sample_rate_hz);
-    if dry_run {
+    let mut summary = UploadSummary::of_recording(&capture, requested, declared_hz);
+    let Some(stream) = into else {
         return Ok(summary);
-    }
+    };
     // The stream holds no samples yet (checked by the upload): it measures what the
     // file holds.
     let measured = crate::db::streams::MeasuredAxes(capture.axes);

@@ -1,7 +1,7 @@
 //! Uploading captures and reading samples back; the stored size of an hour.
 
 use reqwest::{Method, StatusCode};
-use serde_json::Value;
+use serde_json::{Value, json};
 
 use crate::helpers::{Backend, TestApp, floats};
 use crate::on_both_backends;
@@ -324,3 +324,68 @@ async fn an_hour_at_rest_is_small() {
     );
     assert!(bytes < 8_000_000, "{bytes} bytes");
 }
+
+/// A preview needs no stream and leaves nothing behind: `POST /captures/preview`
+/// answers the upload summary of the capture at the rate asked (rejected lines
+/// included), creates no stream and stores no sample; a bad rate names its field,
+/// and a stream's upload takes its rate from the stream, not the query.
+async fn a_preview_creates_nothing(app: TestApp) {
+    let admin = app.admin_token().await;
+    let session = app.new_session(&admin, "preview").await;
+    let mut capture = String::from("garbage first line\nt_s,x_m_s2,y_m_s2,z_m_s2\n");
+    for k in 0..2000 {
+        let t = k as f64 / 500.0;
+        capture.push_str(&format!("{t:.4},{:.4},0.0,9.81\n", (t * 100.0).sin()));
+    }
+    let (s, summary) = app
+        .post_body(
+            &admin,
+            "/api/v1/captures/preview?sample_rate_hz=500",
+            capture.clone().into_bytes(),
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{summary}");
+    assert_eq!(summary["accepted"], 2000, "{summary}");
+    assert_eq!(summary["stored"], false);
+    assert!(
+        (summary["sample_rate_hz"].as_f64().unwrap() - 500.0).abs() < 0.5,
+        "{summary}"
+    );
+    assert!(
+        summary["rejected_count"].as_u64().unwrap() >= 1,
+        "{summary}"
+    );
+    let (_, streams) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/sessions/{session}/streams"),
+            None,
+        )
+        .await;
+    assert_eq!(streams.as_array().map(Vec::len), Some(0), "{streams}");
+    for bad in ["0", "-4", "1e9", "abc"] {
+        let (s, e) = app
+            .post_body(
+                &admin,
+                &format!("/api/v1/captures/preview?sample_rate_hz={bad}"),
+                capture.clone().into_bytes(),
+            )
+            .await;
+        assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{bad}: {e}");
+        assert_eq!(e["field"], "sample_rate_hz", "{bad}: {e}");
+    }
+    let stream = app
+        .create(
+            &admin,
+            &format!("/api/v1/sessions/{session}/streams"),
+            json!({"placement": "handle", "sample_rate_hz": 500}),
+        )
+        .await;
+    let (s, e) = app
+        .post_samples(&admin, stream, "sample_rate_hz=400", capture.into_bytes())
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{e}");
+    assert_eq!(e["field"], "sample_rate_hz");
+}
+on_both_backends!(a_preview_creates_nothing);

@@ -1,10 +1,15 @@
 // Upload captures into a session: several files dropped at once, one per placement;
-// each is first parsed with dry_run=true (what parsed, which lines were rejected and
-// why), and stored only when committed.
+// each is first parsed by POST /captures/preview (what parsed, which lines were
+// rejected and why: nothing is created), and its stream is created and the capture
+// stored only when committed.
 import { api, upload, qs } from '../api.js';
 import { page, esc, num, showError, showOk } from '../ui.js';
 
-const FORMATS = ['auto', 'adafruit_sensortest', 'serial_plotter', 'sparkfun_example', 'csv'];
+const FORMATS = ['auto', 'adafruit_sensortest', 'sparkfun_example', 'i2cdevlib_raw', 'tutorial_xa_ya_za', 'serial_plotter', 'csv', 'wav', 'uff58'];
+// The unit values are printed in, when the capture does not say (`auto`: detected).
+const UNITS = [['', 'auto'], ['m_s2', 'm/s²'], ['g', 'g'], ['counts', 'raw counts']];
+// A declared rate this far from the one the file's timestamps give is asked about before Commit.
+const RATE_TOLERANCE = 0.05;
 
 // The closed set of placements (GET /placements): a source measures the exposure,
 // a body placement what the body transmits. Filled when the page opens.
@@ -72,6 +77,7 @@ function row(sessionId, file, streams) {
       <label>Placement <input name="placement" required list="placements" value="${esc(placement)}" placeholder="elbow"></label>
       <label>Nominal rate (Hz) <input name="sample_rate_hz" type="number" min="1" max="100000" step="any" value="400" class="short"></label>
       <label>Format <select name="format">${FORMATS.map((f) => `<option>${f}</option>`).join('')}</select></label>
+      <label>Units <select name="units">${UNITS.map(([v, l]) => `<option value="${v}">${l}</option>`).join('')}</select></label>
       <button type="submit">Preview</button>
       <button type="button" class="commit" disabled>Commit</button>
       <button type="button" class="secondary discard">Remove</button>
@@ -85,6 +91,8 @@ function row(sessionId, file, streams) {
   const commit = el.querySelector('.commit');
   let stream = null;
   let created = false;
+  let previewed = null; // the last preview's summary, and the rate it was asked at
+  let confirmed = false;
 
   const ensureStream = async (v) => {
     // An older name (drill) is stored as its placement's (handle): compare those.
@@ -102,31 +110,48 @@ function row(sessionId, file, streams) {
     return stream;
   };
 
+  const query = (v) => ({ format: v.format, units: v.units || undefined });
   form.addEventListener('submit', async (e) => {
     e.preventDefault();
     commit.disabled = true;
+    commit.textContent = 'Commit';
+    confirmed = false;
     const v = Object.fromEntries(new FormData(form));
     try {
-      const s = await ensureStream(v);
       bar.value = 0;
-      const summary = await upload(`/streams/${s.id}/samples${qs({ format: v.format, dry_run: 'true' })}`, file, (p) => (bar.value = p));
+      // Nothing is created: the preview needs no stream.
+      const summary = await upload(`/captures/preview${qs({ ...query(v), sample_rate_hz: v.sample_rate_hz })}`, file, (p) => (bar.value = p));
       bar.value = 1;
-      out.innerHTML = render(summary, s, true);
+      previewed = { summary, rate: Number(v.sample_rate_hz) };
+      out.innerHTML = render(summary, v.placement, true);
       commit.disabled = summary.accepted === 0;
-      if (!commit.disabled) commit.focus();
+      if (commit.disabled) {
+        out.insertAdjacentHTML('beforeend', '<p class="hint">Nothing to commit: the capture holds no accepted sample (see the rejected lines and warnings above).</p>');
+      } else {
+        commit.focus();
+      }
     } catch (err) {
       showError(out, err, form);
     }
   });
   commit.addEventListener('click', async () => {
     const v = Object.fromEntries(new FormData(form));
+    const declared = Number(v.sample_rate_hz);
+    const measured = previewed?.summary.sample_rate_hz;
+    // The file's timestamps give another rate than the one declared: ask first.
+    if (!confirmed && measured && Math.abs(measured / declared - 1) > RATE_TOLERANCE) {
+      confirmed = true;
+      commit.textContent = 'Commit anyway';
+      out.insertAdjacentHTML('beforeend', `<p class="warning rate-mismatch" role="alert">The file's timestamps give ${num(measured, 1)} Hz; the stream would declare ${num(declared, 1)} Hz. Set the nominal rate and preview again, or commit anyway.</p>`);
+      return;
+    }
     commit.disabled = true;
     try {
       const s = await ensureStream(v);
       bar.value = 0;
-      const summary = await upload(`/streams/${s.id}/samples${qs({ format: v.format })}`, file, (p) => (bar.value = p));
+      const summary = await upload(`/streams/${s.id}/samples${qs(query(v))}`, file, (p) => (bar.value = p));
       bar.value = 1;
-      out.innerHTML = render(summary, s, false);
+      out.innerHTML = render(summary, `${s.placement} · stream #${s.id}`, false);
       form.querySelectorAll('input,select,button').forEach((b) => (b.disabled = true));
       el.classList.add('done');
       const msg = document.getElementById('upload-msg');
@@ -147,10 +172,10 @@ function row(sessionId, file, streams) {
   return el;
 }
 
-function render(s, stream, preview) {
+function render(s, where, preview) {
   const rejected = s.rejected ?? [];
   return `<div class="${preview ? 'preview' : 'stored'}">
-    <p><strong>${preview ? 'Preview (nothing stored yet)' : 'Stored'}</strong> into stream #${stream.id} (${esc(stream.placement)}):
+    <p><strong>${preview ? 'Preview (nothing stored yet)' : 'Stored'}</strong> for ${esc(where)}:
       ${s.accepted} samples accepted of ${s.lines} lines, format <code>${esc(s.format ?? '?')}</code> (${esc(s.format_source)}),
       ${num(s.sample_rate_hz, 1)} Hz, ${num(s.duration_s, 2)} s${s.jitter_s != null ? `, jitter ${num(s.jitter_s * 1e3, 3)} ms` : ''}.
       ${s.rejected_count} rejected, ${s.skipped_count} empty skipped${s.duplicate_samples ? `, ${s.duplicate_samples} duplicate samples` : ''}.</p>
