@@ -18,7 +18,7 @@
 //!        SD = sqrt(Σ (d_i − bias)² / (n − 1)),  limits = bias ∓ 1.96 SD
 //! bands: ratio_b = sqrt(Σ_{f ∈ b} G_tt / Σ_{f ∈ b} G_rr), one-third-octave b
 //!        (Welch, Hann, ½ overlap), its coherence Σ γ²_f G_rr / Σ G_rr,
-//!        |H1|_b = sqrt(Σ γ²_f G_tt / Σ G_rr) (= Σ |H1|² G_rr: the test's own noise
+//!        |H1|_b = sqrt(Σ γ²_f G_tt / Σ G_rr) (= sqrt(Σ |H1|² G_rr / Σ G_rr): the test's own noise
 //!        left out);
 //!        H1 = G_rt / G_rr with coherence γ²
 //! correction: gain = a_w(reference) / a_w(test),  offset = r̄ − gain · t̄
@@ -54,6 +54,10 @@ pub struct AgreementConfig {
     pub window_s: f64,
     /// Welch segment length of the spectra (H1, coherence, band ratios).
     pub segment_len: usize,
+    /// Highest frequency the band ratios reach, Hz (default 0.4 × the grid's rate):
+    /// 0.4 × the slower record's rate when one was interpolated onto a faster grid,
+    /// where above it there is nothing of the slower to compare.
+    pub max_band_hz: Option<f64>,
 }
 
 impl AgreementConfig {
@@ -65,6 +69,7 @@ impl AgreementConfig {
             max_lag_s: 1.0,
             window_s: 1.0,
             segment_len: 1024,
+            max_band_hz: None,
         }
     }
 }
@@ -231,7 +236,7 @@ pub fn axis_agreement(
         &spectra.gyy_m2_s4_hz,
         &frequency_response.coherence,
         spectra.df_hz,
-        fs,
+        config.max_band_hz.map_or(0.4 * fs, |m| m.min(0.4 * fs)),
     )?;
     Ok(AxisAgreement {
         lag_s: lag / fs,
@@ -321,17 +326,17 @@ fn aligned<'a>(reference: &'a [f64], test: &'a [f64], shift: isize) -> (&'a [f64
     }
 }
 
-/// The bands between the second bin and 0.4 fs (below the anti-alias roll-off of
-/// an ADXL345's output data rate), each holding at least one bin.
+/// The bands between the second bin and `high` (0.4 fs: below the anti-alias
+/// roll-off of an ADXL345's output data rate), each holding at least one bin.
 fn band_ratios(
     frequency_hz: &[f64],
     reference_psd: &[f64],
     test_psd: &[f64],
     coherence: &[f64],
     df_hz: f64,
-    fs: f64,
+    high: f64,
 ) -> Result<Vec<BandRatio>> {
-    let (low, high) = ((2.0 * df_hz).max(1.0), 0.4 * fs);
+    let low = (2.0 * df_hz).max(1.0);
     if high <= low {
         return Ok(Vec::new());
     }

@@ -10,9 +10,11 @@
 //! record: a_k = W x_k (the weighting), sample k at start + k/fs; the first
 //!         settling_time_s of the filter left out
 //! offset: interval i is [s_i + o, s_i + d_i + o) on the record's clock;
-//!         o searched in steps of δ = min d_i / 10 over every overlap of at least
-//!         half the shorter series (and 3 intervals): the o with the largest
-//!         Pearson correlation of (a_w,i(record), a_w,i(meter)); or given
+//!         o searched over every overlap of at least half the shorter series (and
+//!         3 intervals) in steps of δ = d/10 (d the median interval; at most 20 000
+//!         steps, coarser for long logs), then at d/10 and sample by sample around
+//!         the best: the o with the largest Pearson correlation of
+//!         (a_w,i(record), a_w,i(meter)); or given
 //! per interval (≥ 90 % of its samples present):
 //!         a_w,i = sqrt(mean a_k²),  VDV_i = (Σ a_k⁴ / fs)^¼,  peak_i = max |a_k|,
 //!         MTVV_i = max of the 1-s linear running r.m.s. ending in the interval
@@ -224,7 +226,11 @@ pub fn logged_axis_agreement(
         let peak = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         // The running r.m.s. value j covers samples j .. j + window: it ends at
         // j + window − 1, which must fall in first .. end.
-        let lo = (first + 1).saturating_sub(window).min(running.len());
+        // … and start after the filter's start-up.
+        let lo = (first + 1)
+            .saturating_sub(window)
+            .max(settled)
+            .min(running.len());
         let hi = (end + 1).saturating_sub(window).clamp(lo, running.len());
         let mtvv = running[lo..hi]
             .iter()
@@ -395,6 +401,9 @@ fn pearson(a: &[f64], b: &[f64]) -> Option<f64> {
         .then(|| sab / denominator)
 }
 
+/// Offsets tried per stage of [`find_offset`]'s search.
+const MAX_OFFSET_STEPS: usize = 20_000;
+
 /// The samples `first .. end` of a record starting at `start_s` that fall in
 /// `interval` shifted by `offset` (either may lie outside the record).
 fn samples_of(interval: &LoggedInterval, offset: f64, start_s: f64, fs: f64) -> (f64, f64) {
@@ -407,7 +416,7 @@ fn samples_of(interval: &LoggedInterval, offset: f64, start_s: f64, fs: f64) -> 
 }
 
 /// The offset (meter time + offset = record time) whose paired a_w values correlate
-/// best: searched in steps of a tenth of the shortest interval over every overlap of
+/// best: searched in steps of a tenth of the median interval over every overlap of
 /// at least half the shorter series, then sample by sample around the best step
 /// (module docs). `weighted` is the record's settled weighted values from `start_s`.
 fn find_offset(
@@ -424,11 +433,12 @@ fn find_offset(
         squares.push(sum);
     }
     let n = weighted.len() as f64;
-    let shortest = logged
-        .iter()
-        .map(|(i, _)| i.duration_s)
-        .fold(f64::INFINITY, f64::min);
-    let record_intervals = (n / fs / shortest).floor() as usize;
+    // The log's typical interval (its lower median): one odd short row does not set
+    // the search's step.
+    let mut durations: Vec<f64> = logged.iter().map(|(i, _)| i.duration_s).collect();
+    durations.sort_by(f64::total_cmp);
+    let typical = durations[(durations.len() - 1) / 2];
+    let record_intervals = (n / fs / typical).floor() as usize;
     let needed = (logged.len().min(record_intervals) / 2).max(3);
     let (mut t, mut r) = (
         Vec::with_capacity(logged.len()),
@@ -456,7 +466,6 @@ fn find_offset(
     let last = logged.last().map_or(origin, |(i, _)| i.t_s + i.duration_s);
     // Offsets from the log's end at the record's start to its start at the record's end.
     let (lowest, highest) = (start_s - last, start_s + n / fs - origin);
-    let step = shortest / 10.0;
     let mut best: Option<(f64, f64)> = None;
     let consider = |offset: f64, best: &mut Option<(f64, f64)>, c: Option<f64>| {
         if let Some(c) = c
@@ -465,9 +474,13 @@ fn find_offset(
             *best = Some((c, offset));
         }
     };
-    let steps = ((highest - lowest) / step).ceil() as i64;
+    // Coarse steps of a tenth of an interval, but at most MAX_OFFSET_STEPS of them (an
+    // 8-hour log against a 4-hour record): each step reads every interval.
+    let span = highest - lowest;
+    let coarse_step = (typical / 10.0).max(span / MAX_OFFSET_STEPS as f64);
+    let steps = (span / coarse_step).ceil() as i64;
     for k in 0..=steps {
-        let offset = lowest + k as f64 * step;
+        let offset = lowest + k as f64 * coarse_step;
         consider(offset, &mut best, correlation(offset));
     }
     let Some((_, coarse)) = best else {
@@ -477,10 +490,15 @@ fn find_offset(
              overlap): give the offset (meter time + offset = record time)",
         ));
     };
-    let fine = (step * fs).ceil() as i64;
-    for k in -fine..=fine {
-        let offset = coarse + k as f64 / fs;
-        consider(offset, &mut best, correlation(offset));
+    // Then a tenth of an interval around the best coarse step, and sample by sample.
+    let mut around = coarse;
+    for (step, wide) in [(typical / 10.0, coarse_step), (1.0 / fs, typical / 10.0)] {
+        let k_max = (wide / step).ceil().min(MAX_OFFSET_STEPS as f64) as i64;
+        for k in -k_max..=k_max {
+            let offset = around + k as f64 * step;
+            consider(offset, &mut best, correlation(offset));
+        }
+        around = best.expect("found above").1;
     }
     Ok(best.expect("found above").1)
 }

@@ -244,11 +244,10 @@ pub async fn update(db: &Db, id: i64, f: &StreamFields) -> Result<Option<Stream>
     if n == 0 { Ok(None) } else { get(db, id).await }
 }
 
-/// Records the axes an upload measured, on a stream that holds no samples yet.
+/// Records the axes a stream's one capture measured (set after its samples are stored).
 pub async fn set_axes(db: &Db, id: i64, axes: MeasuredAxes) -> Result<(), sqlx::Error> {
     on_pool!(db, pool => sqlx::query(
-        "update streams set axes = $2 where id = $1 \
-         and not exists (select 1 from sample_chunks c where c.stream_id = $1)",
+        "update streams set axes = $2 where id = $1",
     )
     .bind(id)
     .bind(axes.letters())

@@ -75,8 +75,8 @@ pub struct SensorAgreement {
     pub grid: &'static str,
     /// The common grid's rate (that record's fitted rate), Hz.
     pub sample_rate_hz: f64,
-    /// The clock mismatch corrected by the interpolation: the two records' fitted
-    /// rates' ratio over their declared ratio, minus 1.
+    /// The clock mismatch corrected by the interpolation: the reference's fitted rate
+    /// over the test's, over their declared ratio, minus 1.
     pub rate_mismatch_corrected_rel: f64,
     /// Seconds of the common span compared.
     pub compared_s: f64,
@@ -221,6 +221,8 @@ pub(crate) async fn agreement(state: &AppState, id: i64, q: AgreementQuery) -> A
                 let sample_rate = analysis::units::SampleRate::new(grid.sample_rate_hz)?;
                 let mut config = AgreementConfig::new(weightings[axis].0);
                 config.segment_len = segment_len;
+                // Above 0.4 × the slower record's rate there is nothing of it to compare.
+                config.max_band_hz = Some(0.4 * rate(&plan_r).min(rate(&plan_t)));
                 let agreement =
                     axis_agreement(&reference_values, &test_values, sample_rate, &config).map_err(
                         |e| match e {
@@ -229,7 +231,12 @@ pub(crate) async fn agreement(state: &AppState, id: i64, q: AgreementQuery) -> A
                         },
                     )?;
                 result.sample_rate_hz = grid.sample_rate_hz;
-                result.rate_mismatch_corrected_rel = grid.rate_mismatch_rel;
+                // Always the reference's clock over the test's, whichever grid.
+                result.rate_mismatch_corrected_rel = if on_test_grid {
+                    1.0 / (1.0 + grid.rate_mismatch_rel) - 1.0
+                } else {
+                    grid.rate_mismatch_rel
+                };
                 result.compared_s = reference_values.len() as f64 / grid.sample_rate_hz;
                 result.truncated = grid.pairs > reference_values.len();
                 result.axes.insert(name.to_string(), agreement);
@@ -411,15 +418,33 @@ fn frequency_response_of(doc: &Value) -> Value {
     let mut axes = serde_json::Map::new();
     if let Some(all) = doc["axes"].as_object() {
         for (axis, a) in all {
+            // H1 as far as the bands reach (the slower record's 0.4 fs, or the grid's):
+            // the top band's upper edge.
+            let top_hz = a["bands"]
+                .as_array()
+                .and_then(|b| b.last())
+                .and_then(|b| b["nominal_hz"].as_f64())
+                .map_or(f64::INFINITY, |f| f * 2f64.powf(1.0 / 6.0));
             let h1 = &a["frequency_response"];
+            let frequency: Vec<f64> = h1["frequency_hz"]
+                .as_array()
+                .map(|f| f.iter().filter_map(Value::as_f64).collect())
+                .unwrap_or_default();
+            let kept = frequency.iter().take_while(|f| **f <= top_hz).count();
+            let cut = |key: &str| -> Vec<Value> {
+                h1[key]
+                    .as_array()
+                    .map(|v| v.iter().take(kept).cloned().collect())
+                    .unwrap_or_default()
+            };
             axes.insert(
                 axis.clone(),
                 json!({
                     "bands": a["bands"],
                     "a_w_ratio": a["a_w_ratio"],
                     "h1": {
-                        "frequency_hz": h1["frequency_hz"], "magnitude": h1["magnitude"],
-                        "phase_rad": h1["phase_rad"], "coherence": h1["coherence"],
+                        "frequency_hz": cut("frequency_hz"), "magnitude": cut("magnitude"),
+                        "phase_rad": cut("phase_rad"), "coherence": cut("coherence"),
                         "df_hz": h1["df_hz"], "segments": h1["segments"],
                     },
                 }),

@@ -212,6 +212,32 @@ pub struct SpectrogramQuery {
 }
 
 /// The axis named `x`, `y` or `z` (`z` when not given), as an index.
+/// Both streams of a two-stream analysis measured `axis` (a single-axis recording
+/// has no other).
+///
+/// # Errors
+/// 422 naming `axis`.
+pub(super) fn measured_by_both(
+    a: &crate::db::streams::Stream,
+    b: &crate::db::streams::Stream,
+    axis: usize,
+) -> Result<(), ApiError> {
+    for s in [a, b] {
+        if !s.axes.0[axis] {
+            return Err(ApiError::validation(
+                "axis",
+                format!(
+                    "stream {} did not measure axis {} (it holds {})",
+                    s.id,
+                    ["x", "y", "z"][axis],
+                    s.axes.letters()
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 pub(super) fn axis_index(axis: Option<&str>) -> Result<(usize, &'static str), ApiError> {
     match axis.unwrap_or("z") {
         "x" => Ok((0, "x")),
@@ -473,6 +499,7 @@ async fn session_transmissibility(
     let input = super::streams::session_stream(&state, id, "input", q.input).await?;
     let output = super::streams::session_stream(&state, id, "output", q.output).await?;
     let (axis_index, axis) = axis_index(q.axis.as_deref())?;
+    measured_by_both(&input, &output, axis_index)?;
     let axis = axis.to_string();
     let len = q.segment_len.unwrap_or(1024);
     if !(16..=1 << 20).contains(&len) {

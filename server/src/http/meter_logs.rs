@@ -265,8 +265,23 @@ pub(crate) async fn logged_agreement_document(
             .into_iter()
             .filter(|(a, _)| test.axes.0[*a] && log.iter().any(|i| i.a_w_m_s2[*a].is_some()))
             .collect(),
-        axis => vec![axis_index(axis)?],
+        axis => {
+            let (a, name) = axis_index(axis)?;
+            if !test.axes.0[a] {
+                return Err(ApiError::validation(
+                    "axis",
+                    format!("axis {name} is not measured by the test stream"),
+                ));
+            }
+            vec![(a, name)]
+        }
     };
+    if q.offset_s.is_some_and(|o| !o.is_finite()) {
+        return Err(ApiError::validation(
+            "offset_s",
+            "must be a finite number of seconds",
+        ));
+    }
     if axes.is_empty() {
         return Err(ApiError::validation(
             "reference",
@@ -275,9 +290,15 @@ pub(crate) async fn logged_agreement_document(
     }
     let kind = q.kind.unwrap_or(ExposureKind::HandArm);
     let samples = StreamSamples::load(state, &test).await?;
-    // The log is part of the input: a log is stored once, so its stream and length name it.
+    // The log is part of the input: its digest names it (a stream id alone may be
+    // reused after a delete).
+    let log_digest = {
+        use sha2::Digest;
+        let bytes = serde_json::to_vec(&log).map_err(ApiError::internal)?;
+        format!("{:x}", sha2::Sha256::digest(&bytes))
+    };
     let parameters = json!({
-        "reference": reference.id, "reference_intervals": log.len(), "kind": kind,
+        "reference": reference.id, "reference_log": log_digest, "kind": kind,
         "axes": axes.iter().map(|(_, a)| *a).collect::<Vec<_>>(), "offset_s": q.offset_s,
     });
     let (test_id, reference_id, offset_s) = (test.id, reference.id, q.offset_s);

@@ -278,6 +278,7 @@ async fn compare_model(
         "z" => 2,
         _ => return Err(ApiError::validation("axis", "must be x, y or z")),
     };
+    super::analyses::measured_by_both(&output, input.as_ref().unwrap_or(&output), axis)?;
     // Stored like the other analyses (keyed by the request and the samples' hashes), so
     // the session's report can show the latest comparison and recompute it.
     let out_samples = StreamSamples::load(&state, &output).await?;

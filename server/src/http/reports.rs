@@ -260,7 +260,8 @@ async fn stream_inputs(
     .try_into()
     .map_err(|_| ApiError::internal("two analyses"))?;
     let exposure: ExposureAssessment = serde_json::from_value(value).map_err(ApiError::internal)?;
-    let defaults = crate::placement::exposure_defaults(&stream.placement, posture);
+    let defaults = crate::placement::exposure_defaults(&stream.placement, posture)
+        .with_measured_axes(stream.axes.0);
     let exposure = defaults
         .apply(exposure)
         .and_then(|e| e.with_uncertainty(budget))

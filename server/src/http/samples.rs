@@ -657,10 +657,7 @@ async fn upload_recording(
     let Some(stream) = into else {
         return Ok(summary);
     };
-    // The stream holds no samples yet (checked by the upload): it measures what the
-    // file holds.
     let measured = crate::db::streams::MeasuredAxes(capture.axes);
-    crate::db::streams::set_axes(&state.db, stream.id, measured).await?;
     let dir = state.config.data_dir.join("spool");
     let spool = state
         .run_cpu(move || -> Result<ChunkSpool, SampleError> {
@@ -672,6 +669,10 @@ async fn upload_recording(
         .await?
         .map_err(sample_error)?;
     store_spool(state, principal, stream.id, spool, started).await?;
+    // The stream held no samples (checked by the upload) and now holds the file's: it
+    // measures what the file holds. Recorded once the samples are, so a failed upload
+    // leaves no claim behind.
+    crate::db::streams::set_axes(&state.db, stream.id, measured).await?;
     summary.stored = true;
     Ok(summary)
 }

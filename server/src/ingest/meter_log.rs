@@ -167,13 +167,13 @@ fn decode(bytes: &[u8]) -> String {
     }
 }
 
-/// The separator of the first line that has one: `;`, then tab, then `,`.
+/// `;` when one of the first 100 lines has one (a European export), else tab when
+/// one has a tab, else `,`.
 fn separator_of(text: &str) -> char {
-    for line in text.lines().take(100) {
-        for c in [';', '\t'] {
-            if line.contains(c) {
-                return c;
-            }
+    let lines: Vec<&str> = text.lines().take(100).collect();
+    for c in [';', '\t'] {
+        if lines.iter().any(|line| line.contains(c)) {
+            return c;
         }
     }
     ','
@@ -317,8 +317,9 @@ fn header_words(header: &str) -> (Vec<String>, Option<String>) {
         }
     }
     // A unit written as the header's last words (`a_w_x_m_s2`, `Aw X m/s2`).
+    // Longest first: `mm/s2` must not be read as its `m/s2`.
     for suffix in [
-        "m/s^2", "m/s2", "m_s2", "mm/s2", "m/s^1.75", "m/s1.75", "m_s1_75",
+        "m/s^1.75", "m/s1.75", "m_s1_75", "mm/s^2", "mm/s2", "m/s^2", "m/s2", "m_s2",
     ] {
         if unit.is_none() && plain.trim_end().ends_with(suffix) {
             let cut = plain.trim_end().len() - suffix.len();
@@ -503,7 +504,15 @@ fn read_rows(
                 role_of(h).map_err(|e| LogError(format!("line {}: column {h:?}: {e}", r + 1)))?,
             );
         }
-        let time = roles.iter().position(|r| matches!(r, Role::Time));
+        // A `Date` column beside a `Time` one: the time (a date alone times nothing).
+        let times: Vec<usize> = (0..roles.len())
+            .filter(|i| matches!(roles[*i], Role::Time))
+            .collect();
+        let time = times
+            .iter()
+            .copied()
+            .find(|i| headers[*i].to_lowercase().contains("time"))
+            .or(times.first().copied());
         if let Some(time) = time
             && roles.iter().any(|r| matches!(r, Role::Metric(..)))
         {
@@ -739,6 +748,10 @@ mod tests {
             }
         }
         assert!(matches!(role_of("Time [s]").unwrap(), Role::Time));
+        match role_of("Aw X mm/s2").unwrap() {
+            Role::Metric(_, 0, unit) => assert_eq!(unit.si(1000.0), 1.0),
+            _ => panic!("mm/s2"),
+        }
         assert!(matches!(role_of("t_s").unwrap(), Role::Time));
         assert!(matches!(role_of("Duration (s)").unwrap(), Role::Duration));
         assert!(matches!(role_of("Overload").unwrap(), Role::Ignored));
@@ -767,6 +780,10 @@ mod tests {
         let csv = "t_s,a_w_z_m_s2\n0,0.5\n0.5,0.6\n1.0,0.7\n";
         let log = read_meter_log(csv.as_bytes()).unwrap();
         assert_eq!(log.intervals[2].duration_s, 0.5);
+        // A date column beside the time column: the time is read.
+        let csv = "Date,Time,Aw Z\n2026-12-24,10:00:00,0.5\n2026-12-24,10:00:01,0.6\n";
+        let log = read_meter_log(csv.as_bytes()).unwrap();
+        assert_eq!(log.intervals[1].t_s, 1.0);
         let e = read_meter_log(b"a,b\n1,2\n").unwrap_err();
         assert!(e.0.contains("no header row"), "{e}");
     }
