@@ -426,6 +426,13 @@ await step('daily exposure: declared task plus a measured one', async () => {
   await page.locator('#daily-error').waitFor({ state: 'hidden' });
   await res.locator('.light').waitFor();
   await screenshot('daily');
+  // 6 m/s² for 2 h is A(8) 3 m/s² already, over the 2.5 action value: "exceeded", not "0 min".
+  await page.getByLabel('Task 1 vibration value (m/s²)').fill('6');
+  await page.getByRole('button', { name: 'Compute the day' }).click();
+  await res.locator('.time-left-action strong').waitFor();
+  const left = await res.locator('.time-left-action').textContent();
+  assert(/exceeded/.test(left), `time left before the action value: ${left}`);
+  await page.getByLabel('Task 1 vibration value (m/s²)').fill('4');
   // A whole-body day: declared tasks give each axis; the day combines each axis over
   // the tasks, then the highest: z = √((0.3²·4 + 0.7²·4)/8) = 0.54 m/s², not 0.70.
   await page.getByLabel('Kind').selectOption('whole-body');
@@ -582,6 +589,26 @@ await step('meter log: a human-vibration meter\'s logged values beside the Ardui
   assert(Math.abs(Number(cells[5]) - doc.axes.x.a_w_ratio) < 0.001, `ratio ${cells[5]} vs ${doc.axes.x.a_w_ratio}`);
   assert((await page.locator('#meter-bland-altman svg circle').count()) === doc.axes.x.intervals, 'a point per interval');
   await screenshot('meter-log');
+});
+
+await step('delete a stream and a session from the session page (asked first, audit-logged)', async () => {
+  const { items } = await api('GET', '/sessions?limit=1');
+  const session = await api('POST', '/sessions', { subject_id: items[0].subject_id, activity: 'drill', condition: `to-delete-${stamp}` });
+  const stream = await api('POST', `/sessions/${session.id}/streams`, { placement: 'wrist', sample_rate_hz: 400 });
+  await api('POST', `/sessions/${session.id}/streams`, { placement: 'elbow', sample_rate_hz: 400 });
+  await go(`#/sessions/${session.id}`);
+  page.once('dialog', (d) => d.dismiss());
+  await page.getByRole('button', { name: `Delete stream #${stream.id}` }).click();
+  assert((await api('GET', `/sessions/${session.id}/streams`)).length === 2, 'dismissed: nothing deleted');
+  page.once('dialog', (d) => d.accept());
+  await page.getByRole('button', { name: `Delete stream #${stream.id}` }).click();
+  await page.locator(`#stream-${stream.id}-title`).waitFor({ state: 'detached' });
+  assert((await api('GET', `/sessions/${session.id}/streams`)).length === 1, 'the stream is deleted');
+  page.once('dialog', (d) => d.accept());
+  await page.getByRole('button', { name: 'Delete session' }).click();
+  await page.waitForFunction(() => document.body.dataset.route === '#/sessions');
+  const r = await page.request.fetch(`${BASE}/api/v1/sessions/${session.id}`);
+  assert(r.status() === 404, `the session is gone: ${r.status()}`);
 });
 
 await step('API tokens: create (secret shown once) and revoke', async () => {

@@ -55,7 +55,8 @@ export async function chart(el, { series, data, xLabel, yLabel, logX = false, lo
       { label: yLabel, stroke: '#444', grid: { stroke: '#eee' }, size: 64, values: logY ? logTicks : undefined },
     ],
     series: [
-      {},
+      // The x series names the quantity in the legend (uPlot's default is "Value: --").
+      { label: xLabel ?? 'x', value: (u, v) => (v == null ? '–' : Number(v).toPrecision(4)) },
       ...series.map((s, i) => ({
         label: s.label,
         stroke: s.color ?? COLORS[i % COLORS.length],

@@ -77,6 +77,8 @@ export async function view() {
       // T · (value / A(8))² hours in all.
       const [eav, elv] = VALUES[kind];
       const left = (v) => (r.a8_m_s2 > 0 ? Math.max(0, r.exposure_h * (v / r.a8_m_s2) ** 2 - r.exposure_h) : null);
+      // Already reached: say so, not "0 min".
+      const timeLeft = (v, name) => (r.a8_m_s2 >= v ? `<strong>exceeded</strong>: this day is over the ${name} value` : hours(left(v)));
       out.hidden = false;
       out.innerHTML = `<h3>The day</h3>
         ${light(r.status, `A(8) ${num(r.a8_m_s2)} m/s², ${num(r.points, 0)} points`)}
@@ -85,8 +87,8 @@ export async function view() {
           <tr><th scope="row">Action / limit value</th><td>${eav} / ${elv} m/s² A(8); 100 / ${num(100 * (elv / eav) ** 2, 0)} points</td></tr>
           ${r.dominant_axis ? `<tr><th scope="row">Highest axis</th><td>${esc(r.dominant_axis)} (each axis combined over the tasks first)</td></tr>` : ''}
           ${r.vdv_m_s1_75 != null ? `<tr><th scope="row">Daily VDV</th><td>${num(r.vdv_m_s1_75)} m/s^1.75 (action / limit 9.1 / 21), ${esc((r.vdv_status ?? '').replaceAll('_', ' '))}</td></tr>` : ''}
-          <tr><th scope="row">Time left at this mix before the action value</th><td>${hours(left(eav))}</td></tr>
-          <tr><th scope="row">Time left at this mix before the limit value</th><td>${hours(left(elv))}</td></tr>
+          <tr><th scope="row">Time left at this mix before the action value</th><td class="time-left-action">${timeLeft(eav, 'action')}</td></tr>
+          <tr><th scope="row">Time left at this mix before the limit value</th><td class="time-left-limit">${timeLeft(elv, 'limit')}</td></tr>
         </tbody></table>
         ${r.axes ? `<h4>Axes</h4><table class="axes"><thead><tr><th>Axis</th><th>k</th><th>A(8) (m/s²)</th><th>Points</th><th>VDV (m/s^1.75)</th></tr></thead><tbody>${
           ['x', 'y', 'z'].map((a) => `<tr><td>${a}</td><td>${num(r.k?.[a], 1)}</td><td>${num(r.axes[a].a8_m_s2)}</td><td>${num(r.axes[a].points, 0)}</td><td>${r.axes[a].vdv_m_s1_75 != null ? num(r.axes[a].vdv_m_s1_75) : '—'}</td></tr>`).join('')

@@ -21,6 +21,7 @@ export async function view(id) {
       ${colocated(streams) ? `<a class="button" id="agreement-link" href="#/sessions/${id}/agreement">Sensor agreement</a>` : ''}
       <a class="button secondary" id="report-pdf" href="/api/v1/sessions/${id}/report?format=pdf" download="session-${id}.pdf">Download PDF report</a>
       <a class="button secondary" href="/api/v1/sessions/${id}/report?format=html" target="_blank" rel="noopener">HTML report</a>
+      <button type="button" class="secondary danger" id="delete-session">Delete session</button>
       <span id="report-status" class="hint" aria-live="polite"></span>
       <label>Exposure <select id="kind"><option value="">by placement (a handle hand-arm; a seat, floor or deck whole-body)</option><option value="hand-arm">hand-arm (ISO 5349)</option><option value="whole-body">whole-body (ISO 2631)</option></select></label>
       <label>Daily duration (h) <input id="exposure-hours" type="number" min="0.01" max="24" step="0.25" value="8" class="short"></label>
@@ -36,7 +37,7 @@ export async function view(id) {
     const section = document.createElement('section');
     section.className = 'panel stream';
     section.setAttribute('aria-labelledby', `stream-${st.id}-title`);
-    section.innerHTML = `<h3 id="stream-${st.id}-title">${esc(st.placement)}${st.label ? ` (${esc(st.label)})` : ''} <span class="meta">stream #${st.id} · ${st.sample_count} samples at ${num(st.sample_rate_hz, 0)} Hz${st.axes && st.axes.length < 3 ? ` · axes ${st.axes.join(', ')} only` : ''}${st.axis_orientation ? ` · ${esc(st.axis_orientation)}` : ''}</span></h3>
+    section.innerHTML = `<h3 id="stream-${st.id}-title">${esc(st.placement)}${st.label ? ` (${esc(st.label)})` : ''} <button type="button" class="small secondary danger delete-stream" aria-label="Delete stream #${st.id}">Delete</button> <span class="meta">stream #${st.id} · ${st.sample_count} samples at ${num(st.sample_rate_hz, 0)} Hz${st.axes && st.axes.length < 3 ? ` · axes ${st.axes.join(', ')} only` : ''}${st.axis_orientation ? ` · ${esc(st.axis_orientation)}` : ''}</span></h3>
       <div class="stream-grid">
         <div class="exposure card" aria-live="polite"><p class="pending">computing exposure…</p></div>
         <div class="chart-box wide">
@@ -54,6 +55,16 @@ export async function view(id) {
         <div class="chart-box wide"><h4>Spectrogram (z)</h4><div class="chart spectrogram"></div><p class="hint sg-info"></p></div>
       </div>`;
     panels.append(section);
+    section.querySelector('.delete-stream').addEventListener('click', async (e) => {
+      if (!confirm(`Delete stream #${st.id} (${st.placement}${st.label ? ` ${st.label}` : ''}) with its ${st.sample_count} samples?`)) return;
+      try {
+        await api('DELETE', `/streams/${st.id}`);
+        section.remove();
+      } catch (err) {
+        showError(section.querySelector('.meta') ?? section, err);
+        e.target.disabled = false;
+      }
+    });
     if (st.kind === 'logged_values') {
       section.querySelector('.meta').textContent = `stream #${st.id} · a meter's logged values`;
       section.querySelector('.stream-grid').innerHTML = `<p class="hint">A human-vibration meter's per-interval values: compared with the sensors beside it on the <a href="#/sessions/${id}/agreement">sensor agreement</a> page; <a href="/api/v1/streams/${st.id}/logged-values?format=csv">download (CSV)</a>.</p>`;
@@ -69,6 +80,15 @@ export async function view(id) {
     bands(st, section);
     spectrogram(st, section);
   }
+  main.querySelector('#delete-session').addEventListener('click', async () => {
+    if (!confirm(`Delete session #${id} with its ${streams.length} stream(s) and their samples? This cannot be undone.`)) return;
+    try {
+      await api('DELETE', `/sessions/${id}`);
+      location.hash = '#/sessions';
+    } catch (err) {
+      showError(main.querySelector('#report-status'), err);
+    }
+  });
   const refresh = () => cards.forEach(([st, el]) => exposure(st, el));
   // The report links ask what the cards show: `name` set to `value` (removed when empty).
   const reportParam = (name, value) => {
