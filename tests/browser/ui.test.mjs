@@ -396,6 +396,13 @@ await step('models: template, fill from subject, frequencies, mode shapes, FRF o
   await page.waitForFunction(() => document.querySelector('#measured [name=output]').options.length > 1);
   await page.getByRole('button', { name: 'FRF over the measured spectrum' }).click();
   await page.locator('#compare-out table').waitFor();
+  // A look changes no report; the button saves it there.
+  let report = await api('GET', `/sessions/${sessionId}/report?format=json`);
+  assert(report.model.available === false, `a look is not reported: ${JSON.stringify(report.model).slice(0, 200)}`);
+  await page.getByRole('button', { name: "Save to the session's report" }).click();
+  await page.getByText(/^Saved: the session's report shows this comparison/).waitFor();
+  report = await api('GET', `/sessions/${sessionId}/report?format=json`);
+  assert(report.model.available === true, 'saved, the comparison is reported');
   await screenshot('models');
 });
 

@@ -18,6 +18,9 @@ use crate::state::AppState;
 
 /// The kind under which model comparisons are stored with their session.
 pub(crate) const MODEL_COMPARISON: &str = "model_comparison";
+/// The kind a comparison not saved to the report is stored under (cached, never
+/// reported).
+const MODEL_COMPARISON_LOOK: &str = "model_comparison_look";
 
 /// Routes of this module.
 pub fn router() -> OpenApiRouter<AppState> {
@@ -187,6 +190,10 @@ pub struct CompareRequest {
     pub input_stream_id: Option<i64>,
     /// The model DOF observed for the transmissibility overlay (default the last).
     pub output_dof: Option<usize>,
+    /// `true`: keep this comparison as the session's for its report ("Model and
+    /// measurement"); default false, a look that changes no report.
+    #[serde(default)]
+    pub save_to_report: bool,
 }
 
 /// The model against a measured stream: each mode beside the nearest measured peak,
@@ -308,7 +315,11 @@ async fn compare_model(
         output.session_id,
         &output,
         &streams,
-        MODEL_COMPARISON,
+        if req.save_to_report {
+            MODEL_COMPARISON
+        } else {
+            MODEL_COMPARISON_LOOK
+        },
         parameters,
         move |mut sources| {
             let built = req.model.build()?;

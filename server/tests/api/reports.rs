@@ -573,8 +573,34 @@ on_both_backends!(reports_follow_study_access);
 /// nearest measured peak, the same figures in JSON, HTML and PDF.
 async fn session_report_shows_the_latest_model_comparison(app: TestApp) {
     let f = drill_session(&app).await;
+    // A look at a comparison changes no report; saving it is deliberate.
+    let look = json!({"model": {"template": "sdof", "parameters": {}}, "stream_id": f.elbow,
+                      "input_stream_id": f.drill, "axis": "x", "segment_len": 1024});
+    let (s, _) = app
+        .call(
+            Some(&f.admin),
+            Method::POST,
+            "/api/v1/models/compare",
+            Some(look),
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK);
+    let (_, report) = app
+        .call(
+            Some(&f.admin),
+            Method::GET,
+            &format!("/api/v1/sessions/{}/report?format=json", f.session_id),
+            None,
+        )
+        .await;
+    assert_eq!(
+        report["model"]["available"], false,
+        "a look is not reported: {}",
+        report["model"]
+    );
     let compare = json!({"model": {"template": "sdof", "parameters": {}}, "stream_id": f.elbow,
-                         "input_stream_id": f.drill, "axis": "x", "segment_len": 1024});
+                         "input_stream_id": f.drill, "axis": "x", "segment_len": 1024,
+                         "save_to_report": true});
     let (s, cmp) = app
         .call(
             Some(&f.admin),

@@ -149,6 +149,8 @@ export async function view() {
       await chart(main.querySelector('.chart.compare'), {
         xLabel: 'frequency (Hz)',
         yLabel: 'PSD (m/s²)²/Hz',
+        // Log frequency: modes at 2–4 Hz are not squeezed against the left edge.
+        logX: true,
         logY: true,
         series: [{ label: 'measured PSD' }, { label: `model |H| (DOF ${dof})`, scale: 'y2', color: '#d1242f' }],
         data: [fr, psd.psd_m2_s4_hz.slice(start).map((v) => Math.max(v, 1e-12)), frf.outputs[dof].magnitude.map((v) => Math.max(v, 1e-12))],
@@ -157,7 +159,18 @@ export async function view() {
       cout.innerHTML = `<table><thead><tr><th>Mode</th><th>model f (Hz)</th><th>nearest measured peak (Hz)</th><th>difference</th></tr></thead><tbody>${
         r.modes.map((m, i) => `<tr><td>${i + 1}</td><td>${num(m.frequency_hz, 2)}</td><td>${num(m.nearest_peak_hz, 2)}</td><td>${m.relative_difference == null ? '–' : `${num(m.relative_difference * 100, 1)} %`}</td></tr>`).join('')
       }</tbody></table>${r.transmissibility ? '<p class="hint">Model transmissibility over the measured H1 is included in the answer (needs a template with a base).</p>' : ''}
-      <p class="hint">Saved with the session: its report shows this comparison under “Model and measurement” (<a href="/api/v1/sessions/${encodeURIComponent(f.get('session'))}/report?format=pdf">PDF</a>).</p>`;
+      <div class="toolbar"><button type="button" id="save-to-report" class="secondary">Save to the session's report</button><span id="save-msg" class="hint" aria-live="polite">Not in the report until saved.</span></div>`;
+      const save = cout.querySelector('#save-to-report');
+      save.addEventListener('click', async () => {
+        save.disabled = true;
+        try {
+          await api('POST', '/models/compare', { ...body, save_to_report: true });
+          cout.querySelector('#save-msg').innerHTML = `Saved: the session's report shows this comparison under “Model and measurement” (<a href="/api/v1/sessions/${encodeURIComponent(f.get('session'))}/report?format=pdf">PDF</a>).`;
+        } catch (err) {
+          showError(cout.querySelector('#save-msg'), err);
+          save.disabled = false;
+        }
+      });
     } catch (x) {
       showError(cout, x);
     }
