@@ -56,7 +56,7 @@ pub async fn load_for_subject(db: &Db, subject_id: i64, code: &str) -> anyhow::R
             notes: format!("Simulated {} session for the demo.", scenario.as_str()),
         };
         let session = db::sessions::create(db, subject_id, &fields).await?;
-        for (j, placement) in placements.iter().enumerate() {
+        for placement in placements.iter() {
             let stream = db::streams::create(
                 db,
                 session.id,
@@ -74,7 +74,10 @@ pub async fn load_for_subject(db: &Db, subject_id: i64, code: &str) -> anyhow::R
                 },
             )
             .await?;
-            let seed = seed_base + (i * 10 + j) as u64;
+            // One seed for the session's placements: they see one source (the drill
+            // that the elbow and the knee feel), each with its own sensor noise, so the
+            // transmissibility from the tool to the body is coherent (scenario.rs).
+            let seed = seed_base + (i * 10) as u64;
             let block = simulate(*scenario, *placement, DEMO_RATE_HZ, DEMO_DURATION_S, seed)?;
             crate::samples::append(db, stream.id, &block, ADXL345_LSB_M_S2).await?;
         }

@@ -407,3 +407,82 @@ async fn progress_of_an_idle_stream(app: TestApp) {
     assert_eq!(s, StatusCode::NOT_FOUND);
 }
 on_both_backends!(progress_of_an_idle_stream);
+
+/// The demo's drilling sessions are one source seen at three placements: the
+/// transmissibility from the drill's handle to the elbow is coherent where the drill
+/// vibrates (its rotation's harmonics), so the transmissibility and model pages show
+/// the thesis's story on first start.
+async fn the_demo_handle_and_elbow_are_coherent(app: TestApp) {
+    let admin = app.admin_token().await;
+    server::demo::load(&app.db).await.unwrap();
+    let (_, sessions) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            "/api/v1/sessions?limit=100",
+            None,
+        )
+        .await;
+    let session = sessions["items"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["condition"] == "empty_elbow_90")
+        .unwrap_or_else(|| panic!("no drill session in {sessions}"))["id"]
+        .as_i64()
+        .unwrap();
+    let (_, streams) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/sessions/{session}/streams"),
+            None,
+        )
+        .await;
+    let at = |placement: &str| {
+        streams
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["placement"] == placement)
+            .unwrap_or_else(|| panic!("no {placement} in {streams}"))["id"]
+            .as_i64()
+            .unwrap()
+    };
+    let (s, t) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!(
+                "/api/v1/sessions/{session}/transmissibility?input={}&output={}&axis=z",
+                at("handle"),
+                at("elbow")
+            ),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{t}");
+    let f: Vec<f64> = t["frequency_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let coherence: Vec<f64> = t["coherence"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap_or(0.0))
+        .collect();
+    let best = f
+        .iter()
+        .zip(&coherence)
+        .filter(|(f, _)| (5.0..=150.0).contains(*f))
+        .map(|(_, c)| *c)
+        .fold(0.0, f64::max);
+    assert!(
+        best > 0.9,
+        "the handle and the elbow share a source: best coherence {best}"
+    );
+}
+on_both_backends!(the_demo_handle_and_elbow_are_coherent);
