@@ -654,6 +654,35 @@ await step('tablet viewport: the session view reflows without horizontal scrolli
   await page.setViewportSize({ width: 1366, height: 900 });
 });
 
+await step('phone viewport (390 px): no page scrolls sideways; the navigation folds behind a menu button', async () => {
+  await page.setViewportSize({ width: 390, height: 844 });
+  const wide = [];
+  for (const route of ['#/sessions', `#/sessions/${sessionId}`, `#/sessions/${sessionId}/upload`, '#/studies', '#/subjects', '#/sensors', '#/models', '#/daily', '#/tokens']) {
+    await go(route);
+    await page.waitForTimeout(300);
+    const overflow = await page.evaluate(() => {
+      const width = document.documentElement.clientWidth;
+      const over = document.documentElement.scrollWidth - width;
+      // Name the outermost element that runs past the edge, for the message.
+      const culprit = [...document.querySelectorAll('main *')].find((e) => e.getBoundingClientRect().right > width + 1 && !e.parentElement.closest('table, .table-scroll, pre'));
+      return over > 0 ? `${over} px (${culprit ? `${culprit.tagName.toLowerCase()}${culprit.id ? `#${culprit.id}` : ''}.${culprit.className}` : '?'})` : '';
+    });
+    if (overflow) wide.push(`${route}: ${overflow}`);
+  }
+  try {
+    assert(wide.length === 0, `pages wider than the phone: ${wide.join(', ')}`);
+    const nav = page.locator('#nav');
+    assert(!(await nav.isVisible()), 'the navigation is folded');
+    await page.getByRole('button', { name: 'Menu' }).click();
+    await page.getByRole('link', { name: 'Daily exposure' }).click();
+    await page.waitForFunction(() => document.body.dataset.route === '#/daily');
+    assert(!(await nav.isVisible()), 'a choice folds the navigation again');
+    await screenshot('phone-daily');
+  } finally {
+    await page.setViewportSize({ width: 1366, height: 900 });
+  }
+});
+
 await step('sign out returns to the sign-in page', async () => {
   allowed.push([401, '/api/v1/me']);
   await go('#/sessions');

@@ -23,6 +23,17 @@ const routes = [
 ];
 
 const nav = document.getElementById('nav');
+const menu = document.getElementById('menu');
+// On a phone the navigation folds behind the menu button (CSS); a choice folds it again.
+menu.addEventListener('click', () => {
+  const open = menu.getAttribute('aria-expanded') !== 'true';
+  menu.setAttribute('aria-expanded', String(open));
+  document.body.classList.toggle('nav-open', open);
+});
+const foldNav = () => {
+  menu.setAttribute('aria-expanded', 'false');
+  document.body.classList.remove('nav-open');
+};
 let me = null;
 let cleanup = null;
 
@@ -35,6 +46,7 @@ export const currentUser = () => me;
 
 function signIn() {
   nav.hidden = true;
+  menu.hidden = true;
   const main = page(
     'Sign in',
     `<form id="login" class="panel narrow" aria-labelledby="page-title">
@@ -69,6 +81,8 @@ async function route() {
     return;
   }
   nav.hidden = false;
+  menu.hidden = false;
+  foldNav();
   document.getElementById('whoami').textContent = `${me.username ?? ''} (${me.role ?? ''})`;
   const hash = location.hash || '#/sessions';
   for (const a of nav.querySelectorAll('a[href^="#/"]')) {
