@@ -56,12 +56,26 @@ pub struct SessionFilter {
     pub study_id: Option<i64>,
     /// Only this subject.
     pub subject_id: Option<i64>,
-    /// Only this activity.
+    /// Only activities containing this text (case-insensitive: `dri` finds `drill`).
     pub activity: Option<String>,
     /// Started at or after.
     pub started_from: Option<DateTime<Utc>>,
     /// Started before.
     pub started_to: Option<DateTime<Utc>>,
+}
+
+/// The LIKE pattern of "contains `text`", case-insensitive, its `%`, `_` and `\`
+/// taken literally.
+fn contains_pattern(text: &str) -> String {
+    let mut pattern = String::from("%");
+    for c in text.to_lowercase().chars() {
+        if matches!(c, '%' | '_' | '\\') {
+            pattern.push('\\');
+        }
+        pattern.push(c);
+    }
+    pattern.push('%');
+    pattern
 }
 
 /// Creates a session.
@@ -123,14 +137,14 @@ pub async fn list_visible(
         "select s.*, j.study_id from sessions s join subjects j on j.id = s.subject_id \
          where ($1 or j.study_id in (select study_id from study_members where user_id = $2)) \
          and ($3 is null or j.study_id = $3) and ($4 is null or s.subject_id = $4) \
-         and ($5 is null or s.activity = $5) and ($6 is null or s.started_at >= $6) and ($7 is null or s.started_at < $7) \
+         and ($5 is null or lower(s.activity) like $5 escape '\\') and ($6 is null or s.started_at >= $6) and ($7 is null or s.started_at < $7) \
          order by s.started_at desc, s.id desc limit $8 offset $9",
     )
     .bind(is_admin)
     .bind(user_id)
     .bind(filter.study_id)
     .bind(filter.subject_id)
-    .bind(&filter.activity)
+    .bind(filter.activity.as_deref().map(contains_pattern))
     .bind(filter.started_from)
     .bind(filter.started_to)
     .bind(limit)
@@ -141,13 +155,13 @@ pub async fn list_visible(
         "select count(*) from sessions s join subjects j on j.id = s.subject_id \
          where ($1 or j.study_id in (select study_id from study_members where user_id = $2)) \
          and ($3 is null or j.study_id = $3) and ($4 is null or s.subject_id = $4) \
-         and ($5 is null or s.activity = $5) and ($6 is null or s.started_at >= $6) and ($7 is null or s.started_at < $7)",
+         and ($5 is null or lower(s.activity) like $5 escape '\\') and ($6 is null or s.started_at >= $6) and ($7 is null or s.started_at < $7)",
     )
     .bind(is_admin)
     .bind(user_id)
     .bind(filter.study_id)
     .bind(filter.subject_id)
-    .bind(&filter.activity)
+    .bind(filter.activity.as_deref().map(contains_pattern))
     .bind(filter.started_from)
     .bind(filter.started_to)
     .fetch_one(pool)

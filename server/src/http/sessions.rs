@@ -88,7 +88,7 @@ pub struct SessionQuery {
     pub study_id: Option<i64>,
     /// Only this subject.
     pub subject_id: Option<i64>,
-    /// Only this activity.
+    /// Only activities containing this text, case-insensitive (`dri` finds `drill`).
     pub activity: Option<String>,
     /// Started at or after (RFC 3339).
     pub started_from: Option<DateTime<Utc>>,

@@ -370,6 +370,18 @@ async fn lists_paginate_and_filter(app: TestApp) {
         )
         .await;
     assert_eq!(drills["total"], 3);
+    // A part of the word, any case, finds it; `%` and `_` are letters, not wildcards.
+    for (query, total) in [("DRI", 3), ("oot", 1), ("%", 0), ("d_ill", 0)] {
+        let (_, found) = app
+            .call(
+                Some(&admin),
+                Method::GET,
+                &format!("/api/v1/sessions?activity={}", query.replace('%', "%25")),
+                None,
+            )
+            .await;
+        assert_eq!(found["total"], total, "activity={query}: {found}");
+    }
     let (_, window) = app
         .call(
             Some(&admin),
