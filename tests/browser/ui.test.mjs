@@ -618,6 +618,43 @@ await step('delete a stream and a session from the session page (asked first, au
   assert(r.status() === 404, `the session is gone: ${r.status()}`);
 });
 
+await step('users: an admin creates an account and changes its role; its owner changes their password', async () => {
+  await go('#/users');
+  const name = `student-${stamp}`;
+  const form = page.locator('#new-user');
+  await form.getByLabel('Username').fill(name);
+  await form.getByLabel('Password').fill('first-password-123');
+  await form.getByLabel('Role').selectOption('student');
+  await form.getByRole('button', { name: 'Create user' }).click();
+  await page.getByRole('cell', { name, exact: true }).waitFor();
+  await page.getByLabel(`Role of ${name}`).selectOption('researcher');
+  await page.getByText('Role changed.').waitFor();
+  const users = await api('GET', '/users?limit=500');
+  assert((users.items ?? users).find((u) => u.username === name)?.role === 'researcher', 'the role is stored');
+  await screenshot('users');
+  // The new user, in a browser of their own, changes their password on the same page.
+  const own = await browser.newContext({ viewport: { width: 1366, height: 900 } });
+  const theirs = await own.newPage();
+  theirs.on('pageerror', (e) => problems.push(`users page: ${e.message}`));
+  await theirs.goto(BASE);
+  await theirs.getByLabel('Username').fill(name);
+  await theirs.getByLabel('Password').fill('first-password-123');
+  await theirs.getByRole('button', { name: 'Sign in' }).click();
+  await theirs.locator('nav#nav').waitFor({ state: 'visible' });
+  await theirs.goto(`${BASE}/#/users`);
+  await theirs.getByLabel('New password').fill('second-password-456');
+  await theirs.getByLabel('Again').fill('second-password-456');
+  await theirs.getByRole('button', { name: 'Change my password' }).click();
+  await theirs.getByText('Password changed.').waitFor();
+  assert((await theirs.locator('#users').count()) === 0, 'a non-admin sees no user list');
+  await own.close();
+  const login = await fetch(`${BASE}/api/v1/auth/login`, { method: 'POST', headers: { 'content-type': 'application/json', 'x-requested-with': 'vibrolab' }, body: JSON.stringify({ username: name, password: 'second-password-456' }) });
+  assert(login.ok, `the new password signs in: ${login.status}`);
+  page.once('dialog', (d) => d.accept());
+  await page.getByRole('button', { name: `Remove ${name}` }).click();
+  await page.getByRole('cell', { name, exact: true }).waitFor({ state: 'detached' });
+});
+
 await step('API tokens: create (secret shown once) and revoke', async () => {
   await go('#/tokens');
   await page.getByLabel('Label').fill(`notebook ${stamp}`);

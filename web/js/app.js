@@ -20,6 +20,7 @@ const routes = [
   [/^#\/models$/, () => import('./pages/models.js').then((m) => m.view())],
   [/^#\/daily$/, () => import('./pages/daily.js').then((m) => m.view())],
   [/^#\/tokens$/, () => import('./pages/tokens.js').then((m) => m.view())],
+  [/^#\/users$/, () => import('./pages/users.js').then((m) => m.view())],
 ];
 
 const nav = document.getElementById('nav');
