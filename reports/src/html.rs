@@ -221,8 +221,8 @@ pub fn render(doc: &ReportDocument) -> Result<String, ReportError> {
             escape(&m.samples.text),
             escape(&m.software_version)
         );
-        o.push_str("<h3>Per-axis results</h3><table><tr><th>Axis</th><th>Weighting</th><th>k</th><th>r.m.s. (m/s²)</th><th>a<sub>w</sub> (m/s²)</th>\
-                    <th>Peak (m/s²)</th><th>Crest factor</th><th>VDV (m/s<sup>1.75</sup>)</th><th>MTVV (m/s²)</th></tr>");
+        o.push_str("<h3>Per-axis results</h3><table><tr><th>Axis</th><th>Weighting</th><th>k</th><th>Unweighted r.m.s. (m/s²)</th><th>a<sub>w</sub> (m/s²)</th>\
+                    <th>Weighted peak (m/s²)</th><th>Crest factor</th><th>VDV (m/s<sup>1.75</sup>)</th><th>MTVV (m/s²)</th></tr>");
         for a in &section.axes {
             let _ = write!(
                 o,

@@ -126,6 +126,7 @@
       #if st.sensor == none [No sensor registered for this stream; no calibration on record.] else [
         #table(
           columns: (auto, 1fr),
+          column-gutter: 0.8em,
           stroke: none,
           inset: (x: 0pt, y: 2pt),
           text(fill: luma(70))[Model], [#st.sensor.model],
@@ -139,6 +140,7 @@
       == Method
       #table(
         columns: (auto, 1fr),
+        column-gutter: 0.8em,
         stroke: none,
         inset: (x: 0pt, y: 2pt),
         text(fill: luma(70))[Weighting (x, y, z)], [#st.method.weighting],
@@ -155,7 +157,7 @@
   #grid-table(
     columns: (auto, auto, auto, 1fr, 1fr, 1fr, 1fr, 1fr, 1fr),
     align: (left, left) + (right,) * 7,
-    head([Axis], [Weighting], [k], [r.m.s. (m/s²)], [a#sub[w] (m/s²)], [Peak (m/s²)], [Crest factor], [VDV (m/s#super[1.75])], [MTVV (m/s²)]),
+    head([Axis], [Weighting], [k], [Unweighted r.m.s. (m/s²)], [a#sub[w] (m/s²)], [Weighted peak (m/s²)], [Crest factor], [VDV (m/s#super[1.75])], [MTVV (m/s²)]),
     ..st.axes.map(a => (a.axis, a.weighting, a.k.text, a.rms.text, a.weighted_rms.text, a.weighted_peak.text, a.crest_factor.text, a.vdv.text, a.mtvv.text)).flatten(),
   )
 

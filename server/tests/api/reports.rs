@@ -388,6 +388,17 @@ async fn session_report_matches_the_exposure_endpoint(app: TestApp) {
     );
     assert!(text.contains("RPT-7"));
     assert!(text.contains("no model run"));
+    // The per-axis table says which values are weighted, and the Method table keeps its
+    // labels apart from their values.
+    let words = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(
+        words.contains("Weighted peak") && words.contains("Unweighted r.m.s."),
+        "{words}"
+    );
+    assert!(
+        !words.contains("(x, y, z)Wh"),
+        "the Method table runs label into value:\n{words}"
+    );
     assert!(
         text.contains(&report["input_hash"].as_str().unwrap()[..16]),
         "footer carries the input hash"
