@@ -213,6 +213,9 @@ await step('create a session from the form', async () => {
 });
 
 await step('upload two captures by drag and drop: preview with rejected lines, then commit', async () => {
+  // A registered board, chosen for the first file: its stream records it.
+  const board = await api('POST', '/sensors', { model: 'ADXL345', serial: `uploaded-with-${stamp}`, range_g: 16, resolution: 'full_resolution' });
+  await go(`#/sessions/${sessionId}/upload`);
   const files = [
     ['adafruit_sensortest_400hz_500000.txt', 'elbow'],
     ['fault_partial_first_line.csv', 'drill'],
@@ -229,6 +232,7 @@ await step('upload two captures by drag and drop: preview with rejected lines, t
   for (let i = 0; i < files.length; i++) {
     const row = rows.nth(i);
     await row.getByLabel('Placement').fill(files[i].placement);
+    if (i === 0) await row.locator('select[name=sensor_id]').selectOption(String(board.id));
     await row.getByRole('button', { name: 'Preview' }).click();
     await row.locator('.preview').waitFor();
   }
@@ -261,6 +265,7 @@ await step('upload two captures by drag and drop: preview with rejected lines, t
   await screenshot('upload-committed');
   const after = await api('GET', `/sessions/${sessionId}/streams`);
   assert(after.every((s) => s.sample_count > 500), `samples stored: ${after.map((s) => s.sample_count)}`);
+  assert(after.find((s) => s.placement === 'elbow')?.sensor_id === board.id, 'the chosen sensor is the stream\'s');
 });
 
 await step('session view: exposure card with traffic light, time series, spectrum, bands; zoom to full resolution', async () => {

@@ -2,7 +2,7 @@
 // each is first parsed by POST /captures/preview (what parsed, which lines were
 // rejected and why: nothing is created), and its stream is created and the capture
 // stored only when committed.
-import { api, upload, qs } from '../api.js';
+import { api, all, upload, qs } from '../api.js';
 import { page, esc, num, showError, showOk } from '../ui.js';
 
 const FORMATS = ['auto', 'adafruit_sensortest', 'sparkfun_example', 'i2cdevlib_raw', 'tutorial_xa_ya_za', 'serial_plotter', 'csv', 'wav', 'uff58'];
@@ -14,6 +14,9 @@ const RATE_TOLERANCE = 0.05;
 // The closed set of placements (GET /placements): a source measures the exposure,
 // a body placement what the body transmits. Filled when the page opens.
 let PLACEMENTS = [];
+// The registered sensors (GET /sensors): a new stream records the one chosen, and takes
+// its calibration when its samples are stored.
+let SENSORS = [];
 
 /** The placement a file name mentions (its name or an older alias such as drill), or ''. */
 const guessPlacement = (name) => {
@@ -29,9 +32,10 @@ const canonical = (text) => {
 };
 
 export async function view(id) {
-  const [session, streams, known] = await Promise.all([
-    api('GET', `/sessions/${id}`), api('GET', `/sessions/${id}/streams`), api('GET', '/placements')]);
+  const [session, streams, known, sensors] = await Promise.all([
+    api('GET', `/sessions/${id}`), api('GET', `/sessions/${id}/streams`), api('GET', '/placements'), all('/sensors')]);
   PLACEMENTS = known.placements;
+  SENSORS = sensors;
   const main = page(
     `Upload captures: session #${session.id} (${session.activity})`,
     `<p><a href="#/sessions/${id}">← Back to the session</a></p>
@@ -78,6 +82,7 @@ function row(sessionId, file, streams) {
       <label>Nominal rate (Hz) <input name="sample_rate_hz" type="number" min="1" max="100000" step="any" value="400" class="short"></label>
       <label>Format <select name="format">${FORMATS.map((f) => `<option>${f}</option>`).join('')}</select></label>
       <label>Units <select name="units">${UNITS.map(([v, l]) => `<option value="${v}">${l}</option>`).join('')}</select></label>
+      <label>Sensor <select name="sensor_id"><option value="">none registered</option>${SENSORS.map((x) => `<option value="${x.id}">${esc(x.serial)} (${esc(x.model)}${x.calibration ? ', calibrated' : ', not calibrated'})</option>`).join('')}</select></label>
       <button type="submit">Preview</button>
       <button type="button" class="commit" disabled>Commit</button>
       <button type="button" class="secondary discard">Remove</button>
@@ -103,7 +108,11 @@ function row(sessionId, file, streams) {
       stream = existing;
       created = false;
     } else {
-      stream = await api('POST', `/sessions/${sessionId}/streams`, { placement: v.placement, sample_rate_hz: Number(v.sample_rate_hz) });
+      stream = await api('POST', `/sessions/${sessionId}/streams`, {
+        placement: v.placement,
+        sample_rate_hz: Number(v.sample_rate_hz),
+        sensor_id: v.sensor_id ? Number(v.sensor_id) : undefined,
+      });
       streams.push(stream);
       created = true;
     }
