@@ -374,7 +374,7 @@ fn rms(values: &[f64]) -> f64 {
 }
 
 /// Mean and sample standard deviation (n − 1; 0 for one value).
-fn mean_and_sd(values: &[f64]) -> (f64, f64) {
+pub(crate) fn mean_and_sd(values: &[f64]) -> (f64, f64) {
     let m = mean(values);
     let n = values.len();
     if n < 2 {
@@ -384,6 +384,7 @@ fn mean_and_sd(values: &[f64]) -> (f64, f64) {
     (m, (ss / (n - 1) as f64).sqrt())
 }
 
-fn limits(bias: f64, sd: f64) -> [f64; 2] {
+/// The 95 % limits of agreement, bias ∓ 1.96 SD.
+pub(crate) fn limits(bias: f64, sd: f64) -> [f64; 2] {
     [bias - LIMITS_Z * sd, bias + LIMITS_Z * sd]
 }

@@ -32,8 +32,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::agreement::LIMITS_Z;
-use crate::exposure::metrics::{RunningRms, running_rms};
+use crate::agreement::{limits, mean_and_sd};
+use crate::exposure::metrics::{RunningRms, peak, rms, running_rms, vdv};
 use crate::units::SampleRate;
 use crate::weighting::{Weighting, WeightingFilter};
 use crate::{Error, Result};
@@ -220,10 +220,7 @@ pub fn logged_axis_agreement(
             continue;
         }
         let a = &weighted[first..end];
-        let n = a.len() as f64;
-        let a_w = (a.iter().map(|v| v * v).sum::<f64>() / n).sqrt();
-        let vdv = (a.iter().map(|v| v.powi(4)).sum::<f64>() / fs).powf(0.25);
-        let peak = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let (a_w, vdv, peak) = (rms(a)?, vdv(a, sample_rate)?, peak(a)?);
         // The running r.m.s. value j covers samples j .. j + window: it ends at
         // j + window − 1, which must fall in first .. end.
         // … and start after the filter's start-up.
@@ -269,9 +266,7 @@ pub fn logged_axis_agreement(
     };
     let (test_a_w, reference_a_w) = (energy(&test), energy(&reference));
     let differences: Vec<f64> = test.iter().zip(&reference).map(|(t, r)| t - r).collect();
-    let n = differences.len() as f64;
-    let bias = differences.iter().sum::<f64>() / n;
-    let sd = (differences.iter().map(|d| (d - bias).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let (bias, sd) = mean_and_sd(&differences);
     let mut metrics = vec![MetricComparison {
         metric: "a_w",
         intervals: paired.len(),
@@ -326,7 +321,7 @@ pub fn logged_axis_agreement(
         a_w_ratio: test_a_w / reference_a_w,
         bias_m_s2: bias,
         sd_m_s2: sd,
-        limits_of_agreement_m_s2: [bias - LIMITS_Z * sd, bias + LIMITS_Z * sd],
+        limits_of_agreement_m_s2: limits(bias, sd),
         metrics,
         windows: paired
             .iter()

@@ -46,15 +46,16 @@ pub fn apply(block: &mut SampleBlock, calibration: &Calibration) {
     }
 }
 
-/// Zeroes the axes a stream did not measure (`measured[axis]` false): what
-/// calibration gave them (an offset) is not a reading.
-pub fn clear_unmeasured(block: &mut SampleBlock, measured: [bool; 3]) {
+/// Sets every value of the axes a stream did not measure (`measured[axis]` false) to
+/// `value`: 0 after a calibration (what it gave them, an offset, is not a reading),
+/// NaN in a download that has no null.
+pub fn fill_unmeasured(block: &mut SampleBlock, measured: [bool; 3], value: f64) {
     for (values, measured) in [&mut block.x_m_s2, &mut block.y_m_s2, &mut block.z_m_s2]
         .into_iter()
         .zip(measured)
     {
         if !measured {
-            values.iter_mut().for_each(|v| *v = 0.0);
+            values.iter_mut().for_each(|v| *v = value);
         }
     }
 }

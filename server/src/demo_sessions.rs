@@ -8,6 +8,7 @@
 use crate::db::{self, Db};
 use crate::scenario::{ADXL345_LSB_M_S2, Placement, Scenario, simulate};
 use crate::store::SampleBlock;
+use analysis::exposure::metrics;
 
 /// The demo's sessions: scenario, the elbow's angle while drilling (part of the
 /// condition: a joint angle is not a posture), placements. Every subject stands.
@@ -220,22 +221,15 @@ fn meter_log_of(
         let weighted =
             analysis::weighting::WeightingFilter::new(analysis::weighting::Weighting::Wh, rate)?
                 .apply(values);
-        let running = analysis::exposure::metrics::running_rms(
-            &weighted,
-            rate,
-            1.0,
-            analysis::exposure::metrics::RunningRms::Linear,
-        )?;
+        let running = metrics::running_rms(&weighted, rate, 1.0, metrics::RunningRms::Linear)?;
         for (i, interval) in log.iter_mut().enumerate() {
             let from = first + i * per_second;
             let a = &weighted[from..from + per_second];
             interval.t_s = i as f64;
             interval.duration_s = 1.0;
-            interval.a_w_m_s2[axis] =
-                Some((a.iter().map(|v| v * v).sum::<f64>() / a.len() as f64).sqrt());
-            interval.vdv_m_s1_75[axis] =
-                Some((a.iter().map(|v| v.powi(4)).sum::<f64>() / DEMO_RATE_HZ).powf(0.25));
-            interval.peak_m_s2[axis] = Some(a.iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+            interval.a_w_m_s2[axis] = Some(metrics::rms(a)?);
+            interval.vdv_m_s1_75[axis] = Some(metrics::vdv(a, rate)?);
+            interval.peak_m_s2[axis] = Some(metrics::peak(a)?);
             let ends = (from + 1).saturating_sub(per_second)
                 ..(from + per_second + 1).saturating_sub(per_second);
             interval.mtvv_m_s2[axis] = running

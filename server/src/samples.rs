@@ -291,11 +291,19 @@ pub async fn read(
     to_s: Option<f64>,
 ) -> Result<SampleBlock, SampleError> {
     let mut block = read_raw(db, stream_id, from_s, to_s).await?;
-    if let Some(c) = db::streams::calibration(db, stream_id).await? {
-        crate::calibration::apply(&mut block, &c);
-        crate::calibration::clear_unmeasured(&mut block, db::streams::axes(db, stream_id).await?.0);
-    }
+    calibrate(db, stream_id, &mut block).await?;
     Ok(block)
+}
+
+/// Applies the stream's calibration to `block`, read from it, its unmeasured axes
+/// kept at zero.
+async fn calibrate(db: &Db, stream_id: i64, block: &mut SampleBlock) -> Result<(), SampleError> {
+    if let Some(c) = db::streams::calibration(db, stream_id).await? {
+        crate::calibration::apply(block, &c);
+        let measured = db::streams::axes(db, stream_id).await?.0;
+        crate::calibration::fill_unmeasured(block, measured, 0.0);
+    }
+    Ok(())
 }
 
 /// The samples of stored chunks `first..first + count` (one ingest batch), calibrated.
@@ -307,10 +315,7 @@ pub async fn read_chunk_range(
 ) -> Result<SampleBlock, SampleError> {
     let chunks = db::samples::chunk_range(db, stream_id, first, count).await?;
     let mut block = decode(&chunks)?;
-    if let Some(c) = db::streams::calibration(db, stream_id).await? {
-        crate::calibration::apply(&mut block, &c);
-        crate::calibration::clear_unmeasured(&mut block, db::streams::axes(db, stream_id).await?.0);
-    }
+    calibrate(db, stream_id, &mut block).await?;
     Ok(block)
 }
 

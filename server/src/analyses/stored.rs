@@ -241,7 +241,7 @@ impl StoredStream {
         }
         if let Some(c) = &self.calibration {
             crate::calibration::apply(&mut block, c);
-            crate::calibration::clear_unmeasured(&mut block, self.measured);
+            crate::calibration::fill_unmeasured(&mut block, self.measured, 0.0);
         }
         Ok(Decoded::All(block))
     }

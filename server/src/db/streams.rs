@@ -64,14 +64,17 @@ impl MeasuredAxes {
     /// All three.
     pub const ALL: Self = Self([true; 3]);
 
+    /// The measured axes' names (`x`, `y`, `z`), in order.
+    pub fn names(self) -> impl Iterator<Item = &'static str> {
+        ["x", "y", "z"]
+            .into_iter()
+            .zip(self.0)
+            .filter_map(|(a, m)| m.then_some(a))
+    }
+
     /// As stored: the measured axes' letters in order.
     pub fn letters(self) -> String {
-        ["x", "y", "z"]
-            .iter()
-            .zip(self.0)
-            .filter(|(_, m)| *m)
-            .map(|(a, _)| *a)
-            .collect()
+        self.names().collect()
     }
 
     /// True when all three were measured.
@@ -94,14 +97,7 @@ impl TryFrom<String> for MeasuredAxes {
 
 impl Serialize for MeasuredAxes {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        use serde::ser::SerializeSeq;
-        let mut seq = serializer.serialize_seq(None)?;
-        for (name, measured) in ["x", "y", "z"].iter().zip(self.0) {
-            if measured {
-                seq.serialize_element(name)?;
-            }
-        }
-        seq.end()
+        serializer.collect_seq(self.names())
     }
 }
 

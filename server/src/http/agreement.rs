@@ -123,12 +123,7 @@ pub(crate) async fn agreement(state: &AppState, id: i64, q: AgreementQuery) -> A
             .collect(),
         axis => {
             let (a, name) = axis_index(axis)?;
-            if !both(a) {
-                return Err(ApiError::validation(
-                    "axis",
-                    format!("axis {name} is not measured by both streams"),
-                ));
-            }
+            super::analyses::measured_by_both(&test, &reference, a)?;
             vec![(a, name)]
         }
     };

@@ -186,11 +186,9 @@ impl UploadSummary {
         }
         Self {
             accepted: w.frames,
-            axes: ["x", "y", "z"]
-                .iter()
-                .zip(w.axes)
-                .filter(|(_, m)| *m)
-                .map(|(a, _)| (*a).to_string())
+            axes: crate::db::streams::MeasuredAxes(w.axes)
+                .names()
+                .map(str::to_string)
                 .collect(),
             rejected: Vec::new(),
             rejected_count: 0,
@@ -813,15 +811,7 @@ async fn download_samples(
                     ],
                     Body::from({
                         // An axis not measured is NaN: numpy's missing value.
-                        for (values, measured) in
-                            [&mut block.x_m_s2, &mut block.y_m_s2, &mut block.z_m_s2]
-                                .into_iter()
-                                .zip(measured)
-                        {
-                            if !measured {
-                                values.iter_mut().for_each(|v| *v = f64::NAN);
-                            }
-                        }
+                        crate::calibration::fill_unmeasured(&mut block, measured, f64::NAN);
                         samples::to_npy(&block)
                     }),
                 )
