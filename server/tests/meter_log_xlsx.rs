@@ -50,24 +50,14 @@ async fn a_meter_log_written_by_openpyxl() {
     let served = Served::start("xlsx", &[]);
     let token = served.token("admin");
     let client = reqwest::Client::new();
-    let post = |path: &str, body: Value| {
-        client
-            .post(format!("{}/api/v1{path}", served.base))
-            .bearer_auth(&token)
-            .json(&body)
-            .send()
-    };
-    let id = |v: Value| v["id"].as_i64().unwrap();
     let session = served.new_session(&token, "xlsx").await;
-    let stream = id(post(
-        &format!("/sessions/{session}/streams"),
-        json!({"placement": "elbow", "label": "meter", "sample_rate_hz": 1, "kind": "logged_values"}),
-    )
-    .await
-    .unwrap()
-    .json()
-    .await
-    .unwrap());
+    let stream = served
+        .create(
+            &token,
+            &format!("/sessions/{session}/streams"),
+            json!({"placement": "elbow", "label": "meter", "sample_rate_hz": 1, "kind": "logged_values"}),
+        )
+        .await;
     let r = client
         .post(format!(
             "{}/api/v1/streams/{stream}/logged-values",

@@ -65,14 +65,6 @@ async fn uff58_files_written_by_pyuff() {
     let served = Served::start("uff", &[]);
     let token = served.token("admin");
     let client = reqwest::Client::new();
-    let post = |path: &str, body: Value| {
-        client
-            .post(format!("{}/api/v1{path}", served.base))
-            .bearer_auth(&token)
-            .json(&body)
-            .send()
-    };
-    let id = |v: Value| v["id"].as_i64().unwrap();
     let session = served.new_session(&token, "uff").await;
     let dir = std::env::temp_dir().join(format!("vibrolab-uff-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -96,15 +88,13 @@ async fn uff58_files_written_by_pyuff() {
             "pyuff: {}",
             String::from_utf8_lossy(&out.stderr)
         );
-        let stream = id(post(
-            &format!("/sessions/{session}/streams"),
-            json!({"placement": "handle", "label": name, "sample_rate_hz": 1000}),
-        )
-        .await
-        .unwrap()
-        .json()
-        .await
-        .unwrap());
+        let stream = served
+            .create(
+                &token,
+                &format!("/sessions/{session}/streams"),
+                json!({"placement": "handle", "label": name, "sample_rate_hz": 1000}),
+            )
+            .await;
         let r = client
             .post(format!("{}/api/v1/streams/{stream}/samples", served.base))
             .bearer_auth(&token)
@@ -186,15 +176,13 @@ async fn uff58_files_written_by_pyuff() {
     }
 
     // A file that is not UFF58 asked as one is refused, naming the file.
-    let stream = id(post(
-        &format!("/sessions/{session}/streams"),
-        json!({"placement": "handle", "label": "bad", "sample_rate_hz": 1000}),
-    )
-    .await
-    .unwrap()
-    .json()
-    .await
-    .unwrap());
+    let stream = served
+        .create(
+            &token,
+            &format!("/sessions/{session}/streams"),
+            json!({"placement": "handle", "label": "bad", "sample_rate_hz": 1000}),
+        )
+        .await;
     let r = client
         .post(format!(
             "{}/api/v1/streams/{stream}/samples?format=uff58",

@@ -403,30 +403,8 @@ on_both_backends!(a_reference_sensor_beside_the_arduino);
 async fn the_demo_comparison_is_reported(app: TestApp) {
     use crate::reports::{artefact_dir, get_bytes, pdf_text};
     let admin = app.admin_token().await;
-    server::demo::load(&app.db).await.unwrap();
-    let (_, sessions) = app
-        .call(
-            Some(&admin),
-            Method::GET,
-            "/api/v1/sessions?limit=100",
-            None,
-        )
-        .await;
-    let session = sessions["items"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|s| s["condition"].as_str().unwrap().ends_with("_reference"))
-        .unwrap_or_else(|| panic!("no comparison session in {sessions}"))["id"]
-        .as_i64()
-        .unwrap();
-    let (_, streams) = app
-        .call(
-            Some(&admin),
-            Method::GET,
-            &format!("/api/v1/sessions/{session}/streams"),
-            None,
-        )
+    let (session, streams) = app
+        .demo_session(&admin, |c| c.ends_with("_reference"))
         .await;
     let labelled = |label: &str| {
         streams

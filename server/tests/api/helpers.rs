@@ -423,6 +423,32 @@ impl TestApp {
         .await
     }
 
+    /// Loads the demo and answers its first session whose condition `pick`s, with that
+    /// session's streams.
+    pub async fn demo_session(&self, token: &str, pick: impl Fn(&str) -> bool) -> (i64, Value) {
+        server::demo::load(&self.db).await.expect("demo");
+        let (_, sessions) = self
+            .call(Some(token), Method::GET, "/api/v1/sessions?limit=100", None)
+            .await;
+        let session = sessions["items"]
+            .as_array()
+            .expect("sessions")
+            .iter()
+            .find(|s| pick(s["condition"].as_str().unwrap_or_default()))
+            .unwrap_or_else(|| panic!("no such demo session in {sessions}"))["id"]
+            .as_i64()
+            .expect("id");
+        let (_, streams) = self
+            .call(
+                Some(token),
+                Method::GET,
+                &format!("/api/v1/sessions/{session}/streams"),
+                None,
+            )
+            .await;
+        (session, streams)
+    }
+
     /// `POST path` with `body` as it is (a file's bytes, not JSON): the status and the
     /// JSON answer.
     pub async fn post_body(&self, token: &str, path: &str, body: Vec<u8>) -> (StatusCode, Value) {

@@ -414,31 +414,7 @@ on_both_backends!(progress_of_an_idle_stream);
 /// the thesis's story on first start.
 async fn the_demo_handle_and_elbow_are_coherent(app: TestApp) {
     let admin = app.admin_token().await;
-    server::demo::load(&app.db).await.unwrap();
-    let (_, sessions) = app
-        .call(
-            Some(&admin),
-            Method::GET,
-            "/api/v1/sessions?limit=100",
-            None,
-        )
-        .await;
-    let session = sessions["items"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|s| s["condition"] == "empty_elbow_90")
-        .unwrap_or_else(|| panic!("no drill session in {sessions}"))["id"]
-        .as_i64()
-        .unwrap();
-    let (_, streams) = app
-        .call(
-            Some(&admin),
-            Method::GET,
-            &format!("/api/v1/sessions/{session}/streams"),
-            None,
-        )
-        .await;
+    let (session, streams) = app.demo_session(&admin, |c| c == "empty_elbow_90").await;
     let at = |placement: &str| {
         streams
             .as_array()

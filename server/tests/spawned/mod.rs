@@ -89,37 +89,41 @@ impl Served {
 }
 
 impl Served {
+    /// `POST /api/v1{path}` of `body` with `token`; the created resource's id.
+    #[allow(dead_code)] // each test binary compiles this module; not every one needs it
+    pub async fn create(&self, token: &str, path: &str, body: serde_json::Value) -> i64 {
+        let created: serde_json::Value = reqwest::Client::new()
+            .post(format!("{}/api/v1{path}", self.base))
+            .bearer_auth(token)
+            .json(&body)
+            .send()
+            .await
+            .expect("request")
+            .json()
+            .await
+            .expect("json");
+        created["id"]
+            .as_i64()
+            .unwrap_or_else(|| panic!("POST {path}: {created}"))
+    }
+
     /// A new study `name` with one subject and one drill session, made through the
     /// API with `token`; the session's id.
     #[allow(dead_code)] // each test binary compiles this module; not every one needs it
     pub async fn new_session(&self, token: &str, name: &str) -> i64 {
-        let client = reqwest::Client::new();
-        let create = |path: String, body: serde_json::Value| {
-            let request = client
-                .post(format!("{}/api/v1{path}", self.base))
-                .bearer_auth(token)
-                .json(&body);
-            async move {
-                let created: serde_json::Value = request
-                    .send()
-                    .await
-                    .expect("request")
-                    .json()
-                    .await
-                    .expect("json");
-                created["id"]
-                    .as_i64()
-                    .unwrap_or_else(|| panic!("POST {path}: {created}"))
-            }
-        };
-        let study = create("/studies".into(), serde_json::json!({"name": name})).await;
-        let subject = create(
-            "/subjects".into(),
-            serde_json::json!({"study_id": study, "code": "S1"}),
-        )
-        .await;
-        create(
-            "/sessions".into(),
+        let study = self
+            .create(token, "/studies", serde_json::json!({"name": name}))
+            .await;
+        let subject = self
+            .create(
+                token,
+                "/subjects",
+                serde_json::json!({"study_id": study, "code": "S1"}),
+            )
+            .await;
+        self.create(
+            token,
+            "/sessions",
             serde_json::json!({"subject_id": subject, "activity": "drill"}),
         )
         .await
