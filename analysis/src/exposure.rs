@@ -37,8 +37,8 @@ pub mod uncertainty;
 pub use assessment::{
     AssessOptions, AxesExposure, AxisExposure, CLIPPING_FRACTION, ClippingCount, DailyExposure,
     ExposureAssessment, ExposureMethod, RunningRmsHistory, SegmentSummary, Warning, WarningCode,
-    assess, assess_replay, assess_replay_with_chart, assess_segments, count_clipping,
-    motion_sickness_replay, running_rms_chart, shocks_replay,
+    WeightedSignalEnvelope, assess, assess_replay, assess_replay_with_chart, assess_segments,
+    axis_weightings, count_clipping, motion_sickness_replay, running_rms_chart, shocks_replay,
 };
 pub use comfort::{
     BodyPosture, ComfortAssessment, ComfortReaction, assess_comfort, comfort_reactions,

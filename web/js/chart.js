@@ -62,8 +62,9 @@ export async function chart(el, { series, data, xLabel, yLabel, logX = false, lo
         stroke: s.color ?? COLORS[i % COLORS.length],
         width: s.width ?? 1.25,
         fill: bars ? `${s.color ?? COLORS[i % COLORS.length]}99` : undefined,
-        paths: bars ? uPlot.paths.bars({ size: [0.9, 30], align: 0 }) : undefined,
-        points: { show: s.points ?? false },
+        // `line: false`: markers only (a point series, e.g. the MTVV).
+        paths: bars ? uPlot.paths.bars({ size: [0.9, 30], align: 0 }) : s.line === false ? () => null : undefined,
+        points: typeof s.points === 'object' ? s.points : { show: s.points ?? false },
         scale: s.scale ?? 'y',
         dash: s.dash,
       })),

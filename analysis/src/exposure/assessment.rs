@@ -1032,6 +1032,10 @@ struct ChartBuckets {
     per: usize,
     /// Per segment: the number of its first value, and how many it gives.
     values: Vec<(usize, usize)>,
+    /// Counted weighted samples to a bucket of the signal's envelope.
+    signal_per: usize,
+    /// Per segment: the number of its first counted sample, and how many it counts.
+    counted: Vec<(usize, usize)>,
     chart: RunningRmsHistory,
 }
 
@@ -1043,28 +1047,43 @@ impl ChartBuckets {
         max_points: usize,
     ) -> Result<Self> {
         let mut values = Vec::with_capacity(runs.len());
-        let mut total = 0;
+        let mut counted = Vec::with_capacity(runs.len());
+        let (mut total, mut total_counted) = (0, 0);
         for (segment, run) in plan.segments.iter().zip(runs) {
-            let n = match run {
-                Some(run) => metrics::RunningRmsStream::new(
-                    run.fs,
-                    options.integration_time_s,
-                    options.running_rms,
-                )?
-                .values_for(segment.samples - run.skip),
-                None => 0,
+            let (n, c) = match run {
+                Some(run) => (
+                    metrics::RunningRmsStream::new(
+                        run.fs,
+                        options.integration_time_s,
+                        options.running_rms,
+                    )?
+                    .values_for(segment.samples - run.skip),
+                    segment.samples - run.skip,
+                ),
+                None => (0, 0),
             };
             values.push((total, n));
+            counted.push((total_counted, c));
             total += n;
+            total_counted += c;
         }
         let per = total.div_ceil(max_points).max(1);
         let buckets = total.div_ceil(per);
+        let signal_per = total_counted.div_ceil(max_points).max(1);
+        let signal_buckets = total_counted.div_ceil(signal_per);
         Ok(Self {
             per,
             values,
+            signal_per,
+            counted,
             chart: RunningRmsHistory {
                 t_s: vec![f64::NAN; buckets],
                 axes: std::array::from_fn(|_| vec![f64::MIN; buckets]),
+                signal: WeightedSignalEnvelope {
+                    t_s: vec![f64::NAN; signal_buckets],
+                    min: std::array::from_fn(|_| vec![f64::MAX; signal_buckets]),
+                    max: std::array::from_fn(|_| vec![f64::MIN; signal_buckets]),
+                },
             },
         })
     }
@@ -1076,8 +1095,9 @@ impl ChartBuckets {
         run: &SegmentRun,
         options: &AssessOptions,
     ) -> Result<Option<AxisChart>> {
-        let (first, n) = self.values[s];
-        if n == 0 {
+        let (first, _) = self.values[s];
+        let (first_counted, counted) = self.counted[s];
+        if counted == 0 {
             return Ok(None);
         }
         Ok(Some(AxisChart {
@@ -1090,24 +1110,56 @@ impl ChartBuckets {
             next: first,
             first_bucket: first / self.per,
             maxima: Vec::new(),
+            signal: SignalBuckets {
+                per: self.signal_per,
+                next: first_counted,
+                first_bucket: first_counted / self.signal_per,
+                min: Vec::new(),
+                max: Vec::new(),
+            },
         }))
     }
 
     /// Segment `s`'s recorders, one per axis, into the chart.
     fn close(&mut self, plan: &SegmentPlan, s: usize, axes: [Option<AxisChart>; 3]) {
-        let (first, n) = self.values[s];
-        if n == 0 {
+        let segment = &plan.segments[s];
+        let (first_counted, counted) = self.counted[s];
+        if counted == 0 {
             return;
         }
-        for (out, axis) in self.chart.axes.iter_mut().zip(axes) {
+        let signal = &mut self.chart.signal;
+        for (((out, low), high), axis) in self
+            .chart
+            .axes
+            .iter_mut()
+            .zip(&mut signal.min)
+            .zip(&mut signal.max)
+            .zip(axes)
+        {
             let Some(axis) = axis else { continue };
             for (i, m) in axis.maxima.into_iter().enumerate() {
                 let slot = &mut out[axis.first_bucket + i];
                 *slot = slot.max(m);
             }
+            let b = axis.signal.first_bucket;
+            for (i, (l, h)) in axis.signal.min.into_iter().zip(axis.signal.max).enumerate() {
+                low[b + i] = low[b + i].min(l);
+                high[b + i] = high[b + i].max(h);
+            }
+        }
+        // Each signal bucket's time is its last counted sample's.
+        let skip = segment.samples - counted;
+        let per = self.signal_per;
+        for bucket in first_counted / per..=(first_counted + counted - 1) / per {
+            let last = ((bucket + 1) * per).min(first_counted + counted) - 1;
+            signal.t_s[bucket] =
+                segment.start_s + (skip + last - first_counted) as f64 / segment.sample_rate_hz;
+        }
+        let (first, n) = self.values[s];
+        if n == 0 {
+            return;
         }
         // Each bucket's time is its last value's: the end of that value's window.
-        let segment = &plan.segments[s];
         let window_end = segment.samples - n; // sample of the segment's first value
         for bucket in first / self.per..=(first + n - 1) / self.per {
             let last = ((bucket + 1) * self.per).min(first + n) - 1;
@@ -1125,6 +1177,7 @@ struct AxisChart {
     next: usize,
     first_bucket: usize,
     maxima: Vec<f64>,
+    signal: SignalBuckets,
 }
 
 impl AxisChart {
@@ -1135,6 +1188,7 @@ impl AxisChart {
             next,
             first_bucket,
             maxima,
+            signal,
         } = self;
         series.push(weighted, |v| {
             let b = *next / *per - *first_bucket;
@@ -1144,16 +1198,65 @@ impl AxisChart {
             maxima[b] = maxima[b].max(v);
             *next += 1;
         });
+        signal.push(weighted);
     }
 }
 
-/// The running r.m.s. of x, y, z with the time at the end of each window.
+/// One axis of a segment's weighted signal, reduced to each bucket's least and
+/// greatest value as it goes.
+struct SignalBuckets {
+    per: usize,
+    /// Number of the next counted sample.
+    next: usize,
+    first_bucket: usize,
+    min: Vec<f64>,
+    max: Vec<f64>,
+}
+
+impl SignalBuckets {
+    fn push(&mut self, mut weighted: &[f64]) {
+        while !weighted.is_empty() {
+            let b = self.next / self.per - self.first_bucket;
+            if b == self.min.len() {
+                self.min.push(f64::MAX);
+                self.max.push(f64::MIN);
+            }
+            let room = self.per - self.next % self.per;
+            let (here, rest) = weighted.split_at(room.min(weighted.len()));
+            let (low, high) = here.iter().fold((self.min[b], self.max[b]), |(l, h), &v| {
+                (l.min(v), h.max(v))
+            });
+            (self.min[b], self.max[b]) = (low, high);
+            self.next += here.len();
+            weighted = rest;
+        }
+    }
+}
+
+/// The running r.m.s. of x, y, z with the time at the end of each window, and the
+/// weighted signal it is the running r.m.s. of.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RunningRmsHistory {
     /// Times, s.
     pub t_s: Vec<f64>,
     /// x, y, z running r.m.s., m/s².
     pub axes: [Vec<f64>; 3],
+    /// The weighted signal's envelope.
+    pub signal: WeightedSignalEnvelope,
+}
+
+/// The counted weighted signal of x, y, z (each segment's samples past its
+/// `exclude_start_s`) cut into buckets of equal count: each bucket's least and
+/// greatest value per axis and the time of its last sample. Its largest magnitude
+/// is the document's `weighted_peak_m_s2`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WeightedSignalEnvelope {
+    /// Times, s, on the record's clock.
+    pub t_s: Vec<f64>,
+    /// x, y, z least weighted value of each bucket, m/s².
+    pub min: [Vec<f64>; 3],
+    /// x, y, z greatest weighted value of each bucket, m/s².
+    pub max: [Vec<f64>; 3],
 }
 
 /// The filter start-up convention, as stated in `method.filter_start`.
@@ -2026,6 +2129,8 @@ mod tests {
         for segment in &plan.segments {
             let fs = SampleRate::new(segment.sample_rate_hz)?;
             let mut series: Vec<Vec<f64>> = Vec::with_capacity(3);
+            let mut counted: [Vec<f64>; 3] = Default::default();
+            let mut counted_t: Vec<f64> = Vec::new();
             for (values, (weighting, _)) in axes.into_iter().zip(axis_weightings(kind)) {
                 let axis = segment.gridded(values)?;
                 let filter = filter_for(&mut filters, weighting, fs)?;
@@ -2041,6 +2146,10 @@ mod tests {
                 if skip >= weighted.len() {
                     break;
                 }
+                counted[series.len()] = weighted[skip..].to_vec();
+                counted_t = (skip..weighted.len())
+                    .map(|i| segment.start_s + i as f64 / segment.sample_rate_hz)
+                    .collect();
                 match metrics::running_rms(
                     &weighted[skip..],
                     fs,
@@ -2048,11 +2157,19 @@ mod tests {
                     options.running_rms,
                 ) {
                     Ok(r) => series.push(r),
-                    Err(Error::InsufficientData { .. }) => break,
+                    Err(Error::InsufficientData { .. }) => series.push(Vec::new()),
                     Err(e) => return Err(e),
                 }
             }
-            if series.len() < 3 {
+            if counted[2].is_empty() {
+                continue;
+            }
+            // The signal, as weighted and counted (kept in `min`; `max` is the same).
+            history.signal.t_s.extend(counted_t);
+            for (out, c) in history.signal.min.iter_mut().zip(counted) {
+                out.extend(c);
+            }
+            if series[0].is_empty() {
                 continue;
             }
             let n = series[0].len();
@@ -2067,7 +2184,8 @@ mod tests {
         Ok(history)
     }
 
-    /// Bucket maxima of a whole history, `per` = ⌈n / max⌉ values to a bucket.
+    /// Bucket maxima of a whole history, `per` = ⌈n / max⌉ values to a bucket; the
+    /// signal's bucket minima and maxima likewise.
     fn bucket_max(h: &RunningRmsHistory, max: usize) -> RunningRmsHistory {
         let n = h.t_s.len();
         let per = n.div_ceil(max).max(1);
@@ -2077,6 +2195,22 @@ mod tests {
             out.t_s.push(h.t_s[end - 1]);
             for (o, a) in out.axes.iter_mut().zip(&h.axes) {
                 o.push(a[start..end].iter().copied().fold(f64::MIN, f64::max));
+            }
+        }
+        let n = h.signal.t_s.len();
+        let per = n.div_ceil(max).max(1);
+        for start in (0..n).step_by(per) {
+            let end = (start + per).min(n);
+            out.signal.t_s.push(h.signal.t_s[end - 1]);
+            for ((low, high), a) in out
+                .signal
+                .min
+                .iter_mut()
+                .zip(&mut out.signal.max)
+                .zip(&h.signal.min)
+            {
+                low.push(a[start..end].iter().copied().fold(f64::MAX, f64::min));
+                high.push(a[start..end].iter().copied().fold(f64::MIN, f64::max));
             }
         }
         out
@@ -2129,6 +2263,21 @@ mod tests {
                         "{kind:?} {method:?} exclude {exclude}, {max} points, pieces of {piece}"
                     );
                     assert_eq!(got.t_s, want.t_s, "{case}");
+                    assert_eq!(got.signal.t_s.len(), want.signal.t_s.len(), "{case}");
+                    for (a, b) in got.signal.t_s.iter().zip(&want.signal.t_s) {
+                        assert!((a - b).abs() <= 1e-9, "{case}: signal time {a} vs {b}");
+                    }
+                    let got_signal = got.signal.min.iter().chain(&got.signal.max);
+                    let want_signal = want.signal.min.iter().chain(&want.signal.max);
+                    for (g, w) in got_signal.zip(want_signal) {
+                        assert_eq!(g.len(), w.len(), "{case}");
+                        for (a, b) in g.iter().zip(w) {
+                            assert!(
+                                (a - b).abs() <= 1e-9 * b.abs().max(1.0),
+                                "{case}: signal {a} vs {b}"
+                            );
+                        }
+                    }
                     for (g, w) in got.axes.iter().zip(&want.axes) {
                         assert_eq!(g.len(), w.len(), "{case}");
                         for (a, b) in g.iter().zip(w) {
@@ -2149,12 +2298,22 @@ mod tests {
                 assess_replay_with_chart(&plan, &mut source, kind, 8.0, &options, 300).unwrap();
             assert_eq!(doc_too, doc);
             assert_eq!(chart_too, chart);
-            for (axis, values) in doc.axes.iter().zip(&chart.axes) {
+            for (i, (axis, values)) in doc.axes.iter().zip(&chart.axes).enumerate() {
                 let top = values.iter().copied().fold(f64::MIN, f64::max);
                 let mtvv = axis.mtvv_m_s2.unwrap();
                 assert!(
                     (top - mtvv).abs() <= 1e-9 * mtvv,
                     "{kind:?} {method:?}: {top} vs {mtvv}"
+                );
+                // The signal's largest magnitude is the weighted peak.
+                let signal_peak = chart.signal.min[i]
+                    .iter()
+                    .chain(&chart.signal.max[i])
+                    .fold(0.0_f64, |m, v| m.max(v.abs()));
+                assert!(
+                    (signal_peak - axis.weighted_peak_m_s2).abs() <= 1e-9 * axis.weighted_peak_m_s2,
+                    "{kind:?} {method:?}: {signal_peak} vs {}",
+                    axis.weighted_peak_m_s2
                 );
             }
         }

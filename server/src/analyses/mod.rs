@@ -341,6 +341,114 @@ pub fn running_rms_chart(
         .map_err(PlanError::Analysis)
 }
 
+/// The weighted signal of a stream and its running r.m.s., for a chart
+/// (`GET /streams/{id}/weighted-signal`): both from the exposure's own weighting
+/// pass, so the signal's largest magnitude is the document's weighted peak and the
+/// running r.m.s.'s highest point its MTVV.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct WeightedSignalDocument {
+    /// The weightings' family.
+    #[schema(value_type = String)]
+    pub kind: ExposureKind,
+    /// The weighting of x, y and z (`Wh`; `Wd`, `Wd`, `Wk`).
+    pub weightings: [String; 3],
+    /// Linear or exponential running r.m.s.
+    #[schema(value_type = String)]
+    pub running_rms: RunningRms,
+    /// The weighted signal, each bucket's least and greatest value per axis.
+    pub signal: WeightedSignalSeries,
+    /// The running r.m.s., each bucket's largest value per axis (at the end of
+    /// its window).
+    pub running_rms_m_s2: RunningRmsSeries,
+    /// Per axis: its MTVV (the running r.m.s.'s highest point) and when, or none
+    /// when every segment is shorter than the window.
+    pub mtvv: [Option<MtvvPoint>; 3],
+}
+
+/// A weighted signal reduced for a chart: per bucket the time of its last sample,
+/// its least and greatest value per axis.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct WeightedSignalSeries {
+    /// Times, s from the stream's first sample.
+    pub t_s: Vec<f64>,
+    /// x least, m/s².
+    pub x_min_m_s2: Vec<f64>,
+    /// x greatest, m/s².
+    pub x_max_m_s2: Vec<f64>,
+    /// y least, m/s².
+    pub y_min_m_s2: Vec<f64>,
+    /// y greatest, m/s².
+    pub y_max_m_s2: Vec<f64>,
+    /// z least, m/s².
+    pub z_min_m_s2: Vec<f64>,
+    /// z greatest, m/s².
+    pub z_max_m_s2: Vec<f64>,
+}
+
+/// A running r.m.s. reduced for a chart.
+#[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct RunningRmsSeries {
+    /// Times at the end of each bucket's last window, s.
+    pub t_s: Vec<f64>,
+    /// x, m/s².
+    pub x_m_s2: Vec<f64>,
+    /// y, m/s².
+    pub y_m_s2: Vec<f64>,
+    /// z, m/s².
+    pub z_m_s2: Vec<f64>,
+}
+
+/// An axis's MTVV and the time its window ends (to the chart's bucket).
+#[derive(Debug, Clone, Copy, Serialize, serde::Deserialize, utoipa::ToSchema)]
+pub struct MtvvPoint {
+    /// MTVV, m/s².
+    pub value_m_s2: f64,
+    /// End of the bucket holding it, s.
+    pub t_s: f64,
+}
+
+impl WeightedSignalDocument {
+    /// The chart's document: the weightings `kind` applies, the MTVV marked.
+    pub fn new(kind: ExposureKind, running_rms: RunningRms, chart: RunningRmsHistory) -> Self {
+        let RunningRmsHistory { t_s, axes, signal } = chart;
+        let mtvv = std::array::from_fn(|i| {
+            let (at, value) = axes[i]
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))?;
+            Some(MtvvPoint {
+                value_m_s2: *value,
+                t_s: t_s[at],
+            })
+        });
+        let weightings = analysis::exposure::axis_weightings(kind).map(|(w, _)| w.to_string());
+        let [x, y, z] = axes;
+        let [x_min, y_min, z_min] = signal.min;
+        let [x_max, y_max, z_max] = signal.max;
+        Self {
+            kind,
+            weightings,
+            running_rms,
+            signal: WeightedSignalSeries {
+                t_s: signal.t_s,
+                x_min_m_s2: x_min,
+                x_max_m_s2: x_max,
+                y_min_m_s2: y_min,
+                y_max_m_s2: y_max,
+                z_min_m_s2: z_min,
+                z_max_m_s2: z_max,
+            },
+            running_rms_m_s2: RunningRmsSeries {
+                t_s,
+                x_m_s2: x,
+                y_m_s2: y,
+                z_m_s2: z,
+            },
+            mtvv,
+        }
+    }
+}
+
 /// The calibrated samples of a record read piece by piece, decimated for a chart
 /// to at most `max_points` (each bucket's minimum and maximum of every axis:
 /// [`analysis::decimate::MinMaxStream`]). Returns the times and x, y, z.

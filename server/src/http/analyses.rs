@@ -31,6 +31,7 @@ pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(stream_exposure))
         .routes(routes!(stream_progress))
+        .routes(routes!(stream_weighted_signal))
         .routes(routes!(stream_spectrum))
         .routes(routes!(stream_spectrogram))
         .routes(routes!(stream_motion_sickness))
@@ -95,6 +96,76 @@ async fn stream_exposure(
             .and_then(|doc| doc.with_uncertainty(budget.as_ref()))
             .map_err(service::stored_data_error)?,
     ))
+}
+
+/// Weighted signal chart parameters.
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+#[serde(deny_unknown_fields)]
+pub struct WeightedSignalQuery {
+    /// `hand-arm` or `whole-body`; by default the stream's placement's, as for the exposure.
+    #[param(value_type = Option<String>)]
+    pub kind: Option<ExposureKind>,
+    /// `linear` (default) or `exponential` 1 s running r.m.s.
+    #[param(value_type = Option<String>)]
+    pub running_rms: Option<RunningRms>,
+    /// Seconds at the start of every segment filtered but not counted (default 0).
+    pub exclude_start_s: Option<f64>,
+    /// Most buckets of each series (default 1000, 10 … 20 000).
+    pub max_points: Option<usize>,
+}
+
+/// The frequency-weighted signal of each axis and its 1 s running r.m.s. over the
+/// stream, reduced for a chart (bucket extremes), with each axis's MTVV and when it
+/// occurred: computed as the exposure is (same weighting, start level and counted
+/// samples), so the signal's largest magnitude is the exposure's weighted peak and
+/// the running r.m.s.'s highest point its MTVV.
+#[utoipa::path(get, path = "/api/v1/streams/{id}/weighted-signal", tag = "analyses",
+    params(("id" = i64, Path, description = "Stream id"), WeightedSignalQuery),
+    responses((status = 200, body = analyses::WeightedSignalDocument), (status = 404, body = Problem), (status = 422, body = Problem)))]
+async fn stream_weighted_signal(
+    State(state): State<AppState>,
+    principal: Principal,
+    Path(id): Path<i64>,
+    AppQuery(q): AppQuery<WeightedSignalQuery>,
+) -> ApiResult<Json<Value>> {
+    let stream = authorized_stream(&state, &principal, id, Need::Read).await?;
+    let kind = match q.kind {
+        Some(kind) => kind,
+        None => exposure_defaults(&state, &stream).await?.kind,
+    };
+    let choices = ExposureChoices {
+        running_rms: q.running_rms.unwrap_or(RunningRms::Linear),
+        exclude_start_s: check_exclude_start(q.exclude_start_s)?,
+    };
+    let max_points = q.max_points.unwrap_or(1000);
+    if !(10..=20_000).contains(&max_points) {
+        return Err(ApiError::validation(
+            "max_points",
+            format!("must be between 10 and 20000, got {max_points}"),
+        ));
+    }
+    let samples = StreamSamples::load(&state, &stream).await?;
+    let doc = cached_replay(
+        &state,
+        &stream,
+        &samples,
+        "weighted_signal_chart",
+        json!({"kind": kind, "running_rms": choices.running_rms,
+            "exclude_start_s": choices.exclude_start_s, "max_points": max_points}),
+        None,
+        move |source, nominal_hz| {
+            let chart = analyses::running_rms_chart(source, nominal_hz, kind, choices, max_points)
+                .map_err(service::plan_error)?;
+            to_value(analyses::WeightedSignalDocument::new(
+                kind,
+                choices.running_rms,
+                chart,
+            ))
+        },
+    )
+    .await?;
+    Ok(Json(doc))
 }
 
 /// The analyses of a stream being computed now.

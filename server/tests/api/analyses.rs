@@ -1128,3 +1128,147 @@ async fn the_cli_and_a_budgeted_study_give_one_a8_plus_minus_u(app: TestApp) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 on_both_backends!(the_cli_and_a_budgeted_study_give_one_a8_plus_minus_u);
+
+/// The weighted signal chart of a deck carrying a 3.981 Hz tone of 2 m/s² on 1 g:
+/// whole-body by its placement, z weighted with Wk, whose factor there is 0.9648
+/// (ISO 8041-1 Annex B, Table B.8, committed in `analysis/tests/fixtures`), so the
+/// weighted signal swings ±1.930 m/s² and its 1 s running r.m.s. settles at
+/// 1.930 / √2 = 1.364 m/s². The chart's extremes and MTVV are the exposure
+/// document's weighted peak and MTVV, from the same pass; bad parameters name
+/// themselves.
+async fn weighted_signal_of_a_deck(app: TestApp) {
+    use std::f64::consts::{SQRT_2, TAU};
+    let admin = app.admin_token().await;
+    let g = analysis::units::STANDARD_GRAVITY_M_S2;
+    let (f, amplitude) = (10f64.powf(0.6), 2.0);
+    let annex_b: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../analysis/tests/fixtures/weighting_iso8041_annex_b.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let wk = annex_b["weightings"]["Wk"]["bands"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["n"] == 6)
+        .unwrap()["factor"]
+        .as_f64()
+        .unwrap();
+    let session_id = app.new_session(&admin, "tone on a deck").await;
+    let id = deck_stream(&app, &admin, session_id, move |t| {
+        g + amplitude * (TAU * f * t).sin()
+    })
+    .await;
+    let (s, chart) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/streams/{id}/weighted-signal?max_points=600"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{chart}");
+    assert_eq!(chart["kind"], "whole-body");
+    assert_eq!(chart["weightings"], json!(["Wd", "Wd", "Wk"]));
+    let series = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect()
+    };
+    let signal = &chart["signal"];
+    let t = series(&signal["t_s"]);
+    assert!(t.len() <= 600 && t.len() >= 500, "{} buckets", t.len());
+    assert!(t.windows(2).all(|w| w[1] > w[0]), "times increase");
+    assert!(
+        (t.last().unwrap() - 299.995).abs() < 1e-6,
+        "{}",
+        t.last().unwrap()
+    );
+    // Settled (past Wk's start), each bucket spans whole cycles: its extremes are ±A·Wk.
+    let (z_min, z_max) = (series(&signal["z_min_m_s2"]), series(&signal["z_max_m_s2"]));
+    let weighted_peak = amplitude * wk;
+    for (i, (lo, hi)) in z_min.iter().zip(&z_max).enumerate().skip(60) {
+        assert!(
+            (hi / weighted_peak - 1.0).abs() < 0.005,
+            "bucket {i}: max {hi} vs {weighted_peak}"
+        );
+        assert!(
+            (lo / weighted_peak + 1.0).abs() < 0.005,
+            "bucket {i}: min {lo}"
+        );
+    }
+    // Nothing on x and y.
+    assert!(series(&signal["x_max_m_s2"]).iter().all(|v| v.abs() < 1e-9));
+    let running = series(&chart["running_rms_m_s2"]["z_m_s2"]);
+    let settled = &running[running.len() / 4..];
+    let want_rms = weighted_peak / SQRT_2;
+    assert!(
+        settled.iter().all(|v| (v / want_rms - 1.0).abs() < 0.03),
+        "running r.m.s. near {want_rms}"
+    );
+    // The chart's MTVV and extremes are the document's.
+    let (s, doc) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/streams/{id}/exposure"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{doc}");
+    let mtvv = &chart["mtvv"][2];
+    let doc_mtvv = doc["axes"]["z"]["mtvv_m_s2"].as_f64().unwrap();
+    assert!((mtvv["value_m_s2"].as_f64().unwrap() / doc_mtvv - 1.0).abs() < 1e-9);
+    let at = mtvv["t_s"].as_f64().unwrap();
+    assert!(
+        series(&chart["running_rms_m_s2"]["t_s"]).contains(&at),
+        "MTVV at a bucket's time"
+    );
+    let chart_peak = z_min
+        .iter()
+        .chain(&z_max)
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    let doc_peak = doc["axes"]["z"]["weighted_peak_m_s2"].as_f64().unwrap();
+    assert!(
+        (chart_peak / doc_peak - 1.0).abs() < 1e-9,
+        "{chart_peak} vs {doc_peak}"
+    );
+    // Hand-arm on request: Wh on every axis.
+    let (s, hand) = app
+        .call(
+            Some(&admin),
+            Method::GET,
+            &format!("/api/v1/streams/{id}/weighted-signal?kind=hand-arm&running_rms=exponential"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{hand}");
+    assert_eq!(hand["weightings"], json!(["Wh", "Wh", "Wh"]));
+    assert_eq!(hand["running_rms"], "exponential");
+    for (query, field) in [
+        ("max_points=5", "max_points"),
+        ("exclude_start_s=-1", "exclude_start_s"),
+        ("kind=seated", "kind"),
+    ] {
+        let (s, problem) = app
+            .call(
+                Some(&admin),
+                Method::GET,
+                &format!("/api/v1/streams/{id}/weighted-signal?{query}"),
+                None,
+            )
+            .await;
+        assert!(
+            s == StatusCode::UNPROCESSABLE_ENTITY || s == StatusCode::BAD_REQUEST,
+            "{query}: {s} {problem}"
+        );
+        assert!(problem.to_string().contains(field), "{query}: {problem}");
+    }
+}
+
+on_both_backends!(weighted_signal_of_a_deck);

@@ -52,6 +52,8 @@ export async function view(id) {
         </div>
         <div class="chart-box"><h4>Spectrum (Welch PSD)</h4><div class="chart psd"></div><p class="hint peaks"></p></div>
         <div class="chart-box"><h4>One-third-octave bands</h4><div class="chart bands"></div></div>
+        <div class="chart-box wide weighted-box"><h4>Weighted signal</h4><div class="chart weighted"></div>
+          <h4>Running r.m.s. (1 s) with the MTVV</h4><div class="chart running"></div><p class="hint mtvv-info"></p></div>
         <div class="chart-box wide"><h4>Spectrogram (z)</h4><div class="chart spectrogram"></div><p class="hint sg-info"></p></div>
       </div>`;
     panels.append(section);
@@ -89,7 +91,10 @@ export async function view(id) {
       showError(main.querySelector('#report-status'), err);
     }
   });
-  const refresh = () => cards.forEach(([st, el]) => exposure(st, el));
+  const refresh = () => cards.forEach(([st, el]) => {
+    exposure(st, el);
+    weightedSignal(st, el.closest('section'));
+  });
   // The report links ask what the cards show: `name` set to `value` (removed when empty).
   const reportParam = (name, value) => {
     for (const a of main.querySelectorAll('a[href*="/report?"]')) {
@@ -388,6 +393,52 @@ async function bands(st, section) {
     });
   } catch (err) {
     showError(box, err);
+  }
+}
+
+/** The frequency-weighted signal (each bucket's least and greatest value, drawn as
+ * its envelope) and its running r.m.s. with each axis's MTVV marked, for the page's
+ * exposure choice: the exposure's own weighting pass, so the peaks and the MTVV
+ * are the card's. */
+async function weightedSignal(st, section) {
+  const info = section.querySelector('.mtvv-info');
+  const asked = document.getElementById('kind').value;
+  const running = document.getElementById('running-rms').value;
+  info.textContent = 'weighting the signal…';
+  try {
+    const d = await api('GET', `/streams/${st.id}/weighted-signal${qs({ kind: asked || undefined, running_rms: running })}`);
+    const axes = ['x', 'y', 'z'];
+    const measured = st.axes ?? axes;
+    const label = (a, i) => `${a} (${d.weightings[i]})${measured.includes(a) ? '' : ' not measured'}`;
+    // Each bucket's least then greatest value at its time: the envelope as one line.
+    const sig = d.signal;
+    const t = sig.t_s.flatMap((v) => [v, v]);
+    const envelope = axes.map((a) => sig[`${a}_min_m_s2`].flatMap((lo, i) => [lo, sig[`${a}_max_m_s2`][i]]));
+    await chart(section.querySelector('.chart.weighted'), {
+      xLabel: 'time (s)',
+      yLabel: 'weighted m/s²',
+      series: axes.map((a, i) => ({ label: label(a, i) })),
+      data: [t, ...envelope],
+    });
+    const r = d.running_rms_m_s2;
+    // The MTVV of each axis, marked where its window ends.
+    const marks = r.t_s.map(() => null);
+    d.mtvv.forEach((m) => {
+      if (!m) return;
+      const i = r.t_s.indexOf(m.t_s);
+      if (i >= 0) marks[i] = Math.max(marks[i] ?? 0, m.value_m_s2);
+    });
+    await chart(section.querySelector('.chart.running'), {
+      xLabel: 'time (s)',
+      yLabel: 'running r.m.s. m/s²',
+      series: [...axes.map((a, i) => ({ label: label(a, i) })), { label: 'MTVV', color: '#bf8700', line: false, points: { show: true, size: 10, fill: '#bf8700' } }],
+      data: [r.t_s, r.x_m_s2, r.y_m_s2, r.z_m_s2, marks],
+    });
+    info.textContent = d.mtvv.some(Boolean)
+      ? `MTVV (${d.running_rms === 'exponential' ? 'exponential, τ = 1 s' : 'linear 1 s window'}, ${d.kind}): ${d.mtvv.map((m, i) => (m ? `${axes[i]} ${num(m.value_m_s2)} m/s² at ${num(m.t_s, 1)} s` : `${axes[i]} –`)).join(' · ')}.`
+      : 'No MTVV: every segment is shorter than the 1 s window.';
+  } catch (err) {
+    showError(info, err);
   }
 }
 
