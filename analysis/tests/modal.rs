@@ -12,8 +12,9 @@ use analysis::modal::frf::{
 use analysis::modal::response::{TimeExcitation, time_response};
 use analysis::modal::solver::{ModalWarningCode, damping_matrix, solve};
 use analysis::modal::templates::{
-    ChainParameters, DoublePendulumParameters, ElbowParameters, KneeParameters, Orientation,
-    SdofParameters, TemplateSpec, cylinder_inertia_about_end, template_schemas,
+    ChainParameters, DoublePendulumParameters, Drawing, ElbowParameters, KneeParameters,
+    Orientation, ParameterValue, SdofParameters, TemplateSpec, cylinder_inertia_about_end,
+    template_schemas,
 };
 use analysis::modal::{Damping, LinearModel, ModelSpec};
 use analysis::units::SampleRate;
@@ -877,8 +878,38 @@ fn template_schemas_list_every_template_with_units() {
             serde_json::json!({"template": schema.template, "parameters": defaults}),
         )
         .unwrap();
-        assert!(spec.build().is_ok(), "{}", schema.template);
+        let built = spec.build().unwrap();
+        // The schema says what the defaults build: coordinates, the observed DOF,
+        // the base and the excitations.
+        assert_eq!(schema.coordinates, built.dof_names, "{}", schema.template);
+        assert_eq!(schema.output_dof, built.dof_names.len() - 1);
+        assert_eq!(schema.has_base, built.base.is_some(), "{}", schema.template);
+        let excitations: Vec<_> = built.excitations.iter().map(|e| e.name).collect();
+        assert_eq!(schema.excitations, excitations);
+        // A pendulum's drawing names two length parameters and two distinct DOFs.
+        if let Drawing::Pendulum { lengths, dofs, .. } = &schema.drawing {
+            for name in lengths {
+                assert!(spec.get(name).is_some(), "{}: {name}", schema.template);
+            }
+            assert!(dofs[0] != dofs[1] && dofs.iter().all(|&d| d < built.dof_names.len()));
+        }
+        // Every fittable scalar can be read and set by name; gravity is a constant.
+        for p in &schema.parameters {
+            if p.name == "gravity_m_s2" || p.choices.is_some() {
+                assert!(!p.fittable, "{}: {}", schema.template, p.name);
+            }
+            if p.fittable && !matches!(p.default, ParameterValue::Numbers(_)) {
+                let mut trial = spec.clone();
+                let value = spec.get(p.name).unwrap() + 0.5;
+                trial.set(p.name, value).unwrap();
+                assert_eq!(trial.get(p.name), Some(value), "{}", p.name);
+            }
+        }
     }
+    // The chain's entries are fitted one by one.
+    let mut chain = TemplateSpec::Chain(ChainParameters::default());
+    chain.set("stiffnesses_n_m[0]", 1234.0).unwrap();
+    assert_eq!(chain.get("stiffnesses_n_m[0]"), Some(1234.0));
 }
 
 // ---------------------------------------------------------------- fit

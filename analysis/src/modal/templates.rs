@@ -46,6 +46,9 @@ pub struct ParameterSchema {
     /// Allowed values of a `choice` parameter.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub choices: Option<&'static [&'static str]>,
+    /// Whether `POST /models/fit` may fit it (each entry of a list, as
+    /// `stiffnesses_n_m[0]`); constants (gravity) and choices are not fitted.
+    pub fittable: bool,
 }
 
 /// A template's description, for `GET /models/templates`.
@@ -59,8 +62,39 @@ pub struct TemplateSchema {
     pub source: &'static str,
     /// The generalised coordinates, with units.
     pub dofs: &'static str,
+    /// The generalised coordinates' names, DOF 0 first, as the default parameters
+    /// build them (a chain has one per mass).
+    pub coordinates: Vec<String>,
+    /// The DOF a body sensor observes by default, the last (the output of a fit to
+    /// a measured transmissibility).
+    pub output_dof: usize,
+    /// How its mode shapes are drawn.
+    pub drawing: Drawing,
+    /// Whether it has a base coupling (`input: template_base`, a transmissibility).
+    pub has_base: bool,
+    /// The named excitations (`input: {"excitation": {"name"}}`).
+    pub excitations: Vec<&'static str>,
     /// The parameters.
     pub parameters: Vec<ParameterSchema>,
+}
+
+/// How a template's mode shapes are drawn.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Drawing {
+    /// Masses moving along a line, DOF i the displacement of mass i.
+    Translation,
+    /// Two segments in series from a pivot, each turning by its DOF (absolute
+    /// angles), proximal segment first.
+    Pendulum {
+        /// The parameters holding the proximal and distal segment's length, m.
+        lengths: [&'static str; 2],
+        /// The DOF of the proximal and of the distal segment.
+        dofs: [usize; 2],
+        /// Each segment's direction at rest, degrees from the forward horizontal,
+        /// counter-clockwise (−90: hanging down).
+        rest_angles_deg: [f64; 2],
+    },
 }
 
 /// A named excitation pattern a template knows (e.g. the drill force at the hand).
@@ -116,6 +150,7 @@ macro_rules! scalar_parameters {
                     description: concat!($($doc),+).trim_ascii(),
                     default: ParameterValue::Number($default),
                     choices: None,
+                    fittable: !matches!(stringify!($field), "gravity_m_s2"),
                 }, )+ ]
             }
 
@@ -570,6 +605,7 @@ impl ChainParameters {
                 description: "Masses m₀ … mₙ₋₁, base to tip (each > 0, at most 2000).",
                 default: ParameterValue::Numbers(d.masses_kg),
                 choices: None,
+                fittable: true,
             },
             ParameterSchema {
                 name: "stiffnesses_n_m",
@@ -577,6 +613,7 @@ impl ChainParameters {
                 description: "Springs k₀ … kₙ₋₁; kᵢ joins mass i−1 to mass i, k₀ joins mass 0 to the base.",
                 default: ParameterValue::Numbers(d.stiffnesses_n_m),
                 choices: None,
+                fittable: true,
             },
             ParameterSchema {
                 name: "dampers_n_s_m",
@@ -584,6 +621,7 @@ impl ChainParameters {
                 description: "Dashpots c₀ … cₙ₋₁ parallel to the springs; empty means undamped.",
                 default: ParameterValue::Numbers(d.dampers_n_s_m),
                 choices: None,
+                fittable: true,
             },
         ]
     }
@@ -775,42 +813,88 @@ pub fn template_schemas() -> Vec<TemplateSchema> {
         description: "`hanging` (gravity restoring) or `inverted` (gravity terms negative; unstable with weak springs).",
         default: ParameterValue::Choice("hanging"),
         choices: Some(&["hanging", "inverted"]),
+        fittable: false,
     });
     vec![
-        TemplateSchema {
-            template: "sdof",
-            description: "Single mass on a spring and dashpot to the base.",
-            source: "thesis eq. 1–3: m q̈ + c q̇ + k q = H sin(ωt + δ)",
-            dofs: "x_m: displacement of the mass, m",
-            parameters: SdofParameters::scalar_schema(),
-        },
-        TemplateSchema {
-            template: "elbow_2dof",
-            description: "Forearm and upper arm as cylinders joined by a torsion bar; drill force at the hand.",
-            source: "thesis eq. 4.22, with the cylinder inertia I = m(3r² + l²)/12 + m(l/2)² (the abstract lost 1/12)",
-            dofs: "theta1_forearm_rad, theta2_upper_arm_rad: segment rotations, rad",
-            parameters: ElbowParameters::scalar_schema(),
-        },
-        TemplateSchema {
-            template: "knee_double_pendulum",
-            description: "Thigh and calf–foot as a double physical pendulum with two pairs of springs.",
-            source: "thesis eq. 4.13'",
-            dofs: "theta1_thigh_rad, theta2_calf_rad: segment rotations, rad",
-            parameters: KneeParameters::scalar_schema(),
-        },
-        TemplateSchema {
-            template: "double_pendulum_equal_bars",
-            description: "Two equal uniform bars with springs; hanging or inverted.",
-            source: "thesis eq. 4.18 with the coupling mass ½ml² (the printed ml² is not positive definite)",
-            dofs: "theta1_rad, theta2_rad: bar rotations, rad",
-            parameters: pendulum,
-        },
-        TemplateSchema {
-            template: "chain",
-            description: "n masses in series on springs (and dashpots), the first spring to the base.",
-            source: "lumped-mass chain, e.g. Chopra §9.2",
-            dofs: "x1_m … xn_m: mass displacements, m",
-            parameters: ChainParameters::schema(),
-        },
+        described(
+            TemplateSpec::Sdof(SdofParameters::default()),
+            "Single mass on a spring and dashpot to the base.",
+            "thesis eq. 1–3: m q̈ + c q̇ + k q = H sin(ωt + δ)",
+            "x_m: displacement of the mass, m",
+            Drawing::Translation,
+            SdofParameters::scalar_schema(),
+        ),
+        described(
+            TemplateSpec::Elbow2Dof(ElbowParameters::default()),
+            "Forearm and upper arm as cylinders joined by a torsion bar; drill force at the hand.",
+            "thesis eq. 4.22, with the cylinder inertia I = m(3r² + l²)/12 + m(l/2)² (the abstract lost 1/12)",
+            "theta1_forearm_rad, theta2_upper_arm_rad: segment rotations, rad",
+            // The upper arm hangs from the shoulder, the forearm points forward (90°).
+            Drawing::Pendulum {
+                lengths: ["upper_arm_length_m", "forearm_length_m"],
+                dofs: [1, 0],
+                rest_angles_deg: [-90.0, 0.0],
+            },
+            ElbowParameters::scalar_schema(),
+        ),
+        described(
+            TemplateSpec::KneeDoublePendulum(KneeParameters::default()),
+            "Thigh and calf–foot as a double physical pendulum with two pairs of springs.",
+            "thesis eq. 4.13'",
+            "theta1_thigh_rad, theta2_calf_rad: segment rotations, rad",
+            Drawing::Pendulum {
+                lengths: ["thigh_length_m", "calf_length_m"],
+                dofs: [0, 1],
+                rest_angles_deg: [-90.0, -90.0],
+            },
+            KneeParameters::scalar_schema(),
+        ),
+        described(
+            TemplateSpec::DoublePendulumEqualBars(DoublePendulumParameters::default()),
+            "Two equal uniform bars with springs; hanging or inverted.",
+            "thesis eq. 4.18 with the coupling mass ½ml² (the printed ml² is not positive definite)",
+            "theta1_rad, theta2_rad: bar rotations, rad",
+            Drawing::Pendulum {
+                lengths: ["length_m", "length_m"],
+                dofs: [0, 1],
+                rest_angles_deg: [-90.0, -90.0],
+            },
+            pendulum,
+        ),
+        described(
+            TemplateSpec::Chain(ChainParameters::default()),
+            "n masses in series on springs (and dashpots), the first spring to the base.",
+            "lumped-mass chain, e.g. Chopra §9.2",
+            "x1_m … xn_m: mass displacements, m",
+            Drawing::Translation,
+            ChainParameters::schema(),
+        ),
     ]
+}
+
+/// A template's schema, with what its default parameters build: the coordinates,
+/// the last as the observed DOF, the base coupling and the excitations.
+fn described(
+    spec: TemplateSpec,
+    description: &'static str,
+    source: &'static str,
+    dofs: &'static str,
+    drawing: Drawing,
+    parameters: Vec<ParameterSchema>,
+) -> TemplateSchema {
+    let built = spec
+        .build()
+        .expect("every template's default parameters build");
+    TemplateSchema {
+        template: spec.name(),
+        description,
+        source,
+        dofs,
+        output_dof: built.dof_names.len().saturating_sub(1),
+        coordinates: built.dof_names,
+        drawing,
+        has_base: built.base.is_some(),
+        excitations: built.excitations.iter().map(|e| e.name).collect(),
+        parameters,
+    }
 }

@@ -5,9 +5,6 @@ import { api, all } from '../api.js';
 import { page, esc, num, showError, options } from '../ui.js';
 import { chart } from '../chart.js';
 
-/** A template's generalised coordinates, from its `dofs` text (`theta1_rad, theta2_rad: bar rotations, rad`). */
-const dofNames = (t) => (t?.dofs ?? '').split(':')[0].split(',').map((d) => d.trim()).filter(Boolean);
-
 // Template parameter ← subject anthropometry field, where the names differ.
 const FROM_SUBJECT = { upper_arm_mass_kg: 'arm_mass_kg', upper_arm_length_m: 'arm_length_m' };
 
@@ -46,7 +43,7 @@ export async function view() {
   const params = main.querySelector('#params');
   const err = main.querySelector('#model-error');
   const current = () => list.find((t) => t.template === form.elements.template.value);
-  const hasBase = () => ['sdof', 'chain'].includes(form.elements.template.value);
+  const hasBase = () => Boolean(current()?.has_base);
   const renderParams = () => {
     const t = current();
     main.querySelector('#template-info').textContent = t ? `${t.description} (${t.source}). DOFs: ${t.dofs}.` : '';
@@ -58,10 +55,29 @@ export async function view() {
         return `<label title="${esc(p.description)}">${label} <input name="${esc(p.name)}" type="number" step="any" value="${p.default}"></label>`;
       })
       .join('');
-    main.querySelector('#fit-params').innerHTML = (t?.parameters ?? [])
-      .filter((p) => typeof p.default === 'number' && p.default > 0)
-      .map((p) => `<label class="check"><input type="checkbox" name="fit" value="${esc(p.name)}"${/spring|stiffness/.test(p.name) ? ' checked' : ''}> fit ${esc(p.name)}</label>`)
+    renderFitParams();
+  };
+  // Every parameter the schema marks fittable; a list (the chain's) offers each
+  // entry of its current value, `stiffnesses_n_m[0]` …
+  const renderFitParams = () => {
+    const names = (current()?.parameters ?? []).filter((p) => p.fittable).flatMap((p) => {
+      if (!Array.isArray(p.default)) return [p.name];
+      const el = params.querySelector(`[name="${p.name}"]`);
+      const n = (el?.value ?? '').split(/[,\s]+/).filter(Boolean).length;
+      return Array.from({ length: n }, (_, i) => `${p.name}[${i}]`);
+    });
+    main.querySelector('#fit-params').innerHTML = names
+      .map((n) => `<label class="check"><input type="checkbox" name="fit" value="${esc(n)}"${/spring|stiffness/.test(n) ? ' checked' : ''}> fit ${esc(n)}</label>`)
       .join('');
+  };
+  params.addEventListener('change', (e) => {
+    if (e.target.dataset.list) renderFitParams();
+  });
+  /** The DOF a body sensor observes: the schema's, or a chain's last mass. */
+  const outputDof = () => {
+    const t = current();
+    const masses = params.querySelector('[name=masses_kg]');
+    return masses ? Math.max(0, masses.value.split(/[,\s]+/).filter(Boolean).length - 1) : t.output_dof;
   };
   const model = () => {
     const parameters = {};
@@ -109,7 +125,12 @@ export async function view() {
           sol.modes.map((md, i) => `<tr><td>${i + 1}</td><td>${num(md.frequency_hz, 3)}</td><td>${num(md.omega_rad_s, 2)}</td><td>${num(md.damping_ratio, 3)}</td><td>${md.shape.map((v) => num(v, 4)).join(', ')}</td></tr>`).join('')
         }</tbody></table>
         ${sol.warnings?.length ? `<ul class="warnings">${sol.warnings.map((w) => `<li>${esc(w.message ?? w)}</li>`).join('')}</ul>` : ''}
+        <h4>Mode shapes</h4>
+        <div class="toolbar" role="group" aria-label="Mode to animate">${sol.modes.map((md, i) => `<button type="button" class="small secondary" data-mode="${i}" aria-pressed="${i === 0}">Mode ${i + 1}: ${num(md.frequency_hz, 2)} Hz</button>`).join('')}</div>
+        <canvas class="mode-shape" width="420" height="300" role="img"></canvas>
+        <p class="hint mode-info"></p>
         <h4>FRF (${esc(frf.kind)})</h4><div class="chart frf"></div>`;
+      animateModes(out, current(), m.parameters, sol.modes);
       await chart(out.querySelector('.frf'), {
         xLabel: 'frequency (Hz)',
         yLabel: '|H|',
@@ -181,6 +202,7 @@ export async function view() {
       if (!f.get('input') || !f.get('output') || f.get('input') === f.get('output')) throw new Error('Choose two different streams of one session to fit to their transmissibility.');
       const names = [...main.querySelectorAll('[name=fit]:checked')].map((c) => c.value);
       if (!names.length) throw new Error('Tick at least one parameter to fit.');
+      if (!hasBase()) throw new Error(`The ${current().template} template has no base coupling, so it gives no transmissibility to fit (its inputs are forces: ${current().excitations.join(', ') || 'a force on a DOF'}); choose sdof or chain.`);
       const t = await api('GET', `/sessions/${f.get('session')}/transmissibility?input=${f.get('input')}&output=${f.get('output')}&axis=${f.get('axis')}`);
       const keep = t.frequency_hz.map((fr, i) => fr > 0 && t.magnitude[i] > 0);
       const pick = (a) => a.filter((_, i) => keep[i]);
@@ -190,18 +212,110 @@ export async function view() {
         fit: names.map((name) => ({ name })),
         measurement: { frequency_hz: pick(t.frequency_hz), magnitude: pick(t.magnitude), coherence: pick(t.coherence) },
         input: 'template_base',
-        // The last generalised coordinate named before the description's colon (the page
-        // used to count every comma of the text, one DOF too many).
-        output_dof: Math.max(0, dofNames(current()).length - 1),
+        // The template's schema says which DOF a body sensor observes.
+        output_dof: outputDof(),
       });
-      const fitted = r.parameters ?? r.fitted ?? {};
-      cout.innerHTML = `<h4>Fit</h4><table class="kv"><tbody>${Object.entries(fitted)
-        .map(([k, v]) => `<tr><th scope="row">${esc(k)}</th><td>${typeof v === 'number' ? num(v, 4) : esc(JSON.stringify(v))}</td></tr>`)
+      cout.innerHTML = `<h4>Fit</h4><table class="kv"><tbody>${(r.parameters ?? [])
+        .map((p) => `<tr><th scope="row">${esc(p.name)}</th><td>${num(p.value, 4)} <span class="hint">(from ${num(p.initial, 4)}${p.relative_standard_error != null ? `, ± ${num(100 * p.relative_standard_error, 1)} %` : ''})</span></td></tr>`)
         .join('')}
         ${r.r_squared != null ? `<tr><th scope="row">R² (log magnitude)</th><td>${num(r.r_squared, 4)}</td></tr>` : ''}
         ${r.termination ? `<tr><th scope="row">stopped because</th><td>${esc(r.termination)}</td></tr>` : ''}</tbody></table>`;
     } catch (x) {
       showError(cout, x);
     }
+  });
+}
+
+/** Animates mode `i` of `modes` on the solution's canvas: the chain's masses moving
+ * along its axis, or the two segments of a pendulum template turning about their
+ * joints, each DOF by its mass-normalised shape entry scaled so the largest swings
+ * visibly. One cycle takes 1.5 s whatever the frequency (the label says the real one). */
+function animateModes(out, template, parameters, modes) {
+  const canvas = out.querySelector('canvas.mode-shape');
+  const info = out.querySelector('.mode-info');
+  const ctx = canvas.getContext('2d');
+  let mode = 0;
+  let frames = 0;
+  const buttons = [...out.querySelectorAll('[data-mode]')];
+  const pick = (i) => {
+    mode = i;
+    buttons.forEach((b, j) => b.setAttribute('aria-pressed', String(j === i)));
+    const md = modes[i];
+    const shape = md.shape.map((v) => num(v, 3)).join(', ');
+    canvas.setAttribute('aria-label', `Mode ${i + 1} of the ${template.template} model at ${num(md.frequency_hz, 2)} Hz, shape ${shape}`);
+    info.textContent = `Mode ${i + 1}: ${num(md.frequency_hz, 3)} Hz; shape (${template.coordinates.join(', ')}) = ${shape}. Slowed to one cycle per 1.5 s.`;
+  };
+  buttons.forEach((b, i) => b.addEventListener('click', () => pick(i)));
+  pick(0);
+  const t0 = performance.now();
+  const draw = (now) => {
+    if (!canvas.isConnected) return; // the page moved on
+    const shape = modes[mode].shape;
+    const peak = Math.max(...shape.map(Math.abs), 1e-12);
+    const phase = Math.sin((2 * Math.PI * (now - t0)) / 1500);
+    ctx.clearRect(0, 0, canvas.width, canvas.height);
+    ctx.lineWidth = 2;
+    ctx.strokeStyle = '#444';
+    ctx.fillStyle = '#1f6feb';
+    if (template.drawing.kind === 'pendulum') drawPendulum(ctx, canvas, template.drawing, parameters, shape.map((v) => (0.45 * v * phase) / peak));
+    else drawChain(ctx, canvas, shape.map((v) => (v * phase) / peak));
+    frames += 1;
+    canvas.dataset.frames = String(frames);
+    requestAnimationFrame(draw);
+  };
+  requestAnimationFrame(draw);
+}
+
+/** Two segments from a pivot: each at its rest angle plus its DOF's rotation (rad). */
+function drawPendulum(ctx, canvas, drawing, parameters, angles) {
+  const lengths = drawing.lengths.map((name) => Number(parameters[name]) || 0.3);
+  const inverted = parameters.orientation === 'inverted';
+  const scale = (0.75 * Math.min(canvas.width, canvas.height)) / (lengths[0] + lengths[1]);
+  let [x, y] = [canvas.width / 2, inverted ? canvas.height * 0.85 : canvas.height * 0.12];
+  ctx.beginPath();
+  ctx.moveTo(x - 30, y);
+  ctx.lineTo(x + 30, y);
+  ctx.stroke();
+  for (let s = 0; s < 2; s += 1) {
+    const rest = ((inverted ? -1 : 1) * drawing.rest_angles_deg[s] * Math.PI) / 180;
+    const a = rest + angles[drawing.dofs[s]];
+    const [nx, ny] = [x + scale * lengths[s] * Math.cos(a), y - scale * lengths[s] * Math.sin(a)];
+    ctx.strokeStyle = s === 0 ? '#1f6feb' : '#d1242f';
+    ctx.lineWidth = 8;
+    ctx.beginPath();
+    ctx.moveTo(x, y);
+    ctx.lineTo(nx, ny);
+    ctx.stroke();
+    ctx.beginPath();
+    ctx.fillStyle = '#444';
+    ctx.arc(x, y, 6, 0, 2 * Math.PI);
+    ctx.fill();
+    [x, y] = [nx, ny];
+  }
+}
+
+/** Masses in a column above the base, each displaced by its share of the spacing. */
+function drawChain(ctx, canvas, displacements) {
+  const n = displacements.length;
+  const gap = (canvas.height - 40) / (n + 1);
+  const x = canvas.width / 2;
+  const base = canvas.height - 20;
+  ctx.fillStyle = '#444';
+  ctx.fillRect(x - 60, base, 120, 6);
+  let below = base;
+  displacements.forEach((d, i) => {
+    const y = base - gap * (i + 1) - 0.35 * gap * d;
+    // The spring from the one below, as a zigzag.
+    ctx.strokeStyle = '#444';
+    ctx.lineWidth = 1.5;
+    ctx.beginPath();
+    ctx.moveTo(x, below);
+    const turns = 8;
+    for (let k = 1; k <= turns; k += 1) ctx.lineTo(x + (k % 2 ? 10 : -10), below + ((y + 14 - below) * k) / (turns + 1));
+    ctx.lineTo(x, y + 14);
+    ctx.stroke();
+    ctx.fillStyle = '#1f6feb';
+    ctx.fillRect(x - 28, y - 14, 56, 28);
+    below = y - 14;
   });
 }
