@@ -284,6 +284,16 @@ await step('session view: exposure card with traffic light, time series, spectru
   await page.locator('section.stream .psd canvas').first().waitFor();
   await page.locator('section.stream .bands canvas').first().waitFor();
   await page.locator('section.stream .spectrogram canvas.heatmap').first().waitFor();
+  // The weighted signal and its running r.m.s., the MTVV marked (the exposure's pass).
+  await page.locator('section.stream .chart.weighted canvas').first().waitFor();
+  await page.locator('section.stream .chart.running canvas').first().waitFor();
+  await page.waitForFunction(() => /^MTVV/.test(document.querySelector('.mtvv-info')?.textContent ?? ''));
+  const mtvv = await page.locator('.mtvv-info').first().textContent();
+  assert(/^MTVV \(linear 1 s window, hand-arm\): x \d+\.\d\d m\/s² at \d+\.\d s/.test(mtvv), `MTVV marked: ${mtvv}`);
+  const elbow = (await api('GET', `/sessions/${sessionId}/streams`)).find((st) => st.placement === 'elbow');
+  const doc = await api('GET', `/streams/${elbow.id}/exposure`);
+  const shown = Number(mtvv.match(/x (\d+\.\d\d)/)[1]);
+  assert(Math.abs(shown - doc.axes.x.mtvv_m_s2) < 0.006, `the chart's MTVV is the document's: ${shown} vs ${doc.axes.x.mtvv_m_s2}`);
   const sg = await page.locator('.sg-info').first().textContent();
   assert(/columns of \d+ Welch segment/.test(sg), `spectrogram described: ${sg}`);
   const info = page.locator('.ts-info').first();
@@ -327,6 +337,10 @@ await step('sessions list filters by activity', async () => {
   await page.getByLabel('Activity').fill('drill');
   await page.getByRole('button', { name: 'Filter' }).click();
   await page.getByRole('link', { name: `#${sessionId}` }).waitFor();
+  // The drill's handle gives the session's A(8) and its status.
+  await page.waitForFunction((id) => /m\/s²/.test(document.querySelector(`td.a8[data-session="${id}"]`)?.textContent ?? ''), sessionId);
+  const status = await page.locator(`td.status[data-session="${sessionId}"]`).textContent();
+  assert(/(Below|Above) the (action|limit) value/.test(status), `status column: ${status}`);
   await screenshot('sessions');
 });
 
@@ -397,6 +411,27 @@ await step('models: template, fill from subject, frequencies, mode shapes, FRF o
   await page.locator('#solution > table > tbody > tr').first().waitFor();
   assert((await page.locator('#solution > table > tbody > tr').count()) === 2, 'two modes');
   await page.locator('#solution .frf canvas').waitFor();
+  // The mode shapes swing: frames drawn, mode 2 chosen, its frequency said.
+  await page.waitForFunction(() => Number(document.querySelector('canvas.mode-shape')?.dataset.frames ?? 0) > 10);
+  await page.getByRole('button', { name: /^Mode 2:/ }).click();
+  assert((await page.getByRole('button', { name: /^Mode 2:/ }).getAttribute('aria-pressed')) === 'true', 'mode 2 chosen');
+  assert(/^Mode 2: \d+\.\d+ Hz; shape \(theta1_forearm_rad, theta2_upper_arm_rad\)/.test(await page.locator('.mode-info').textContent()), 'mode 2 described');
+  const before = Number(await page.locator('canvas.mode-shape').getAttribute('data-frames'));
+  await page.waitForFunction((b) => Number(document.querySelector('canvas.mode-shape').dataset.frames) > b + 10, before);
+  await screenshot('models-mode-shape');
+  // The knee's double pendulum swings too; the chain animates its masses.
+  await page.getByLabel('Template').selectOption('knee_double_pendulum');
+  await page.getByRole('button', { name: 'Solve' }).click();
+  await page.getByText(/^Mode 1: .*theta1_thigh_rad, theta2_calf_rad/).waitFor();
+  await page.waitForFunction(() => Number(document.querySelector('canvas.mode-shape')?.dataset.frames ?? 0) > 10);
+  await page.getByLabel('Template').selectOption('chain');
+  // Every fittable parameter is offered, a list's entries one by one; gravity is not.
+  const fitNames = await page.locator('#fit-params input').evaluateAll((els) => els.map((e) => e.value));
+  assert(fitNames.includes('stiffnesses_n_m[0]') && fitNames.includes('masses_kg[0]'), `chain entries offered: ${fitNames}`);
+  await page.getByLabel('Template').selectOption('knee_double_pendulum');
+  const kneeNames = await page.locator('#fit-params input').evaluateAll((els) => els.map((e) => e.value));
+  assert(kneeNames.includes('damping_ratio') && !kneeNames.includes('gravity_m_s2'), `knee parameters offered: ${kneeNames}`);
+  await page.getByLabel('Template').selectOption('elbow_2dof');
   await page.locator('#measured').getByLabel('Session').selectOption(String(sessionId));
   await page.waitForFunction(() => document.querySelector('#measured [name=output]').options.length > 1);
   await page.getByRole('button', { name: 'FRF over the measured spectrum' }).click();
@@ -728,6 +763,8 @@ await step('phone viewport (390 px): no page scrolls sideways; the navigation fo
 await step('sign out returns to the sign-in page', async () => {
   allowed.push([401, '/api/v1/me']);
   await go('#/sessions');
+  // Once the list has its A(8) column (a request still out at sign-out would be a 401).
+  await page.waitForFunction(() => document.querySelectorAll('td.a8 .pending').length === 0);
   await page.getByRole('button', { name: 'Sign out' }).click();
   await page.getByRole('heading', { name: 'Sign in' }).waitFor();
   allowed.length = 0;

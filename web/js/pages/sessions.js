@@ -1,6 +1,6 @@
 // Sessions: a filterable list, and the form that creates one.
 import { api, all, qs } from '../api.js';
-import { page, esc, date, onSubmit, options, hashParams } from '../ui.js';
+import { page, esc, date, num, onSubmit, options, hashParams, STATUS } from '../ui.js';
 
 const FILTERS = ['study_id', 'subject_id', 'activity', 'started_from', 'started_to'];
 
@@ -25,19 +25,54 @@ export async function list() {
       <a class="button" href="#/sessions/new">New session</a>
     </form>
     <p class="hint">${res.total} session${res.total === 1 ? '' : 's'}${res.total > res.items.length ? `, showing ${offset + 1}–${offset + res.items.length}` : ''}.</p>
-    <table><thead><tr><th>Id</th><th>Subject</th><th>Activity</th><th>Condition</th><th>Posture</th><th>Location</th><th>Started</th></tr></thead><tbody>${
+    <table><thead><tr><th>Id</th><th>Subject</th><th>Activity</th><th>Condition</th><th>Posture</th><th>Location</th><th>Started</th><th>A(8)</th><th>Status</th></tr></thead><tbody>${
       res.items.map((s) => `<tr><td><a href="#/sessions/${s.id}">#${s.id}</a></td><td>${esc(code[s.subject_id] ?? s.subject_id)}</td>
-        <td><a href="#/sessions/${s.id}">${esc(s.activity)}</a></td><td>${esc(s.condition)}</td><td>${esc(s.posture)}</td><td>${esc(s.location)}</td><td>${date(s.started_at)}</td></tr>`).join('') ||
-      '<tr><td colspan="7">No sessions match.</td></tr>'
+        <td><a href="#/sessions/${s.id}">${esc(s.activity)}</a></td><td>${esc(s.condition)}</td><td>${esc(s.posture)}</td><td>${esc(s.location)}</td><td>${date(s.started_at)}</td>
+        <td class="a8" data-session="${s.id}"><span class="pending">…</span></td><td class="status" data-session="${s.id}"></td></tr>`).join('') ||
+      '<tr><td colspan="9">No sessions match.</td></tr>'
     }</tbody></table>
     <div class="pager">${offset > 0 ? `<a href="${link(filter, Math.max(0, offset - 50))}">← Previous</a>` : ''}
       ${offset + res.items.length < res.total ? `<a href="${link(filter, offset + 50)}">Next →</a>` : ''}</div>`,
   );
+  exposureColumns(main, res.items);
   main.querySelector('#filter').addEventListener('submit', (e) => {
     e.preventDefault();
     const f = new FormData(e.target);
     location.hash = link(Object.fromEntries(FILTERS.map((k) => [k, f.get(k)])), 0);
   });
+}
+
+/** Fills each row's A(8) and status: the highest daily exposure (8 h, the kind its
+ * placement and the session's posture give) among the session's streams where
+ * exposure is measured (not on the body), a few sessions at a time. The server
+ * stores each exposure it computes, so the list is quick the second time. */
+async function exposureColumns(main, sessions) {
+  const fill = async (s) => {
+    const [a8, status] = ['a8', 'status'].map((c) => main.querySelector(`td.${c}[data-session="${s.id}"]`));
+    if (!a8) return;
+    try {
+      const streams = (await api('GET', `/sessions/${s.id}/streams`)).filter((st) => st.sample_count > 0 && st.kind !== 'logged_values');
+      const docs = (await Promise.all(streams.map((st) => api('GET', `/streams/${st.id}/exposure`).catch(() => null))))
+        .filter((d) => d && !d.warnings?.some((w) => w.code === 'body_placement'));
+      const top = docs.reduce((best, d) => (!best || d.daily.a8_m_s2 > best.daily.a8_m_s2 ? d : best), null);
+      if (!top) {
+        a8.innerHTML = '<span class="hint">–</span>';
+        a8.title = streams.length ? 'only body placements: no exposure' : 'no samples yet';
+        return;
+      }
+      const [cls, label] = STATUS[top.daily.status] ?? ['', top.daily.status];
+      a8.textContent = `${num(top.daily.a8_m_s2)} m/s²`;
+      a8.title = `${top.kind}, 8 h`;
+      status.innerHTML = `<span class="badge ${cls}">${esc(label)}</span>`;
+    } catch {
+      a8.innerHTML = '<span class="hint">?</span>';
+    }
+  };
+  const queue = [...sessions];
+  const worker = async () => {
+    while (queue.length && main.isConnected) await fill(queue.shift());
+  };
+  await Promise.all([worker(), worker(), worker()]);
 }
 
 function link(filter, offset) {
