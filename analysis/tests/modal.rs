@@ -882,8 +882,18 @@ fn template_schemas_list_every_template_with_units() {
         // The schema says what the defaults build: coordinates, the observed DOF,
         // the base and the excitations.
         assert_eq!(schema.coordinates, built.dof_names, "{}", schema.template);
-        assert_eq!(schema.output_dof, built.dof_names.len() - 1);
-        assert_eq!(schema.has_base, built.base.is_some(), "{}", schema.template);
+        let outputs = built.transmissibility_outputs();
+        assert_eq!(
+            schema.transmissibility_outputs, outputs,
+            "{}",
+            schema.template
+        );
+        // A base-coupled template is observed at its last DOF, the knee at the knee.
+        let observed = match schema.template {
+            "knee_double_pendulum" => 0,
+            _ => built.dof_names.len() - 1,
+        };
+        assert_eq!(schema.output_dof, observed, "{}", schema.template);
         let excitations: Vec<_> = built.excitations.iter().map(|e| e.name).collect();
         assert_eq!(schema.excitations, excitations);
         // A pendulum's drawing names two length parameters and two distinct DOFs.
@@ -1085,11 +1095,12 @@ fn fit_rejects_bad_requests_naming_the_field() {
         fit_template(&bad_coherence).unwrap_err().field(),
         "coherence[0]"
     );
-    let mut knee_base = bad_coherence.clone();
-    knee_base.measurement.coherence = None;
-    knee_base.model = TemplateSpec::KneeDoublePendulum(KneeParameters::default());
-    knee_base.fit[0].name = "thigh_spring_n_m".into();
-    assert_eq!(fit_template(&knee_base).unwrap_err().field(), "input");
+    // The elbow has neither a base nor a moving ground (the knee has a ground).
+    let mut elbow_base = bad_coherence.clone();
+    elbow_base.measurement.coherence = None;
+    elbow_base.model = TemplateSpec::Elbow2Dof(ElbowParameters::default());
+    elbow_base.fit[0].name = "forearm_spring_n_m".into();
+    assert_eq!(fit_template(&elbow_base).unwrap_err().field(), "input");
     // Serde shape of a request.
     let json = serde_json::json!({
         "model": {"template": "sdof", "parameters": {"mass_kg": 1.0}},
@@ -1119,4 +1130,112 @@ fn base_coupling_is_validated() {
             .field(),
         "dof"
     );
+}
+
+// ---------------------------------------------------------------- knee on a moving ground
+
+/// The knee's transmissibility from a moving ground. With gravity off, a static
+/// ground displacement u leaves every spring unstretched: a₁θ₁ = u at the thigh
+/// springs and l₁θ₁ + a₂θ₂ = u at the calf springs, so the knee (l₁θ₁) moves
+/// l₁/a₁ · u and the ankle (l₁θ₁ + l₂θ₂) l₁/a₁ + l₂(1 − l₁/a₁)/a₂ times u. Far
+/// above its modes the body is left behind, |T| falling as 1/f².
+#[test]
+fn knee_ground_transmissibility_has_its_static_and_high_frequency_limits() {
+    let knee = KneeParameters {
+        gravity_m_s2: 0.0,
+        damping_ratio: 0.05,
+        ..Default::default()
+    };
+    let built = TemplateSpec::KneeDoublePendulum(knee.clone())
+        .build()
+        .unwrap();
+    assert_eq!(built.transmissibility_outputs(), ["knee_m", "ankle_m"]);
+    let (l1, a1, l2, a2) = (
+        knee.thigh_length_m,
+        knee.thigh_cg_m,
+        knee.calf_length_m,
+        knee.calf_cg_m,
+    );
+    let t = built.transmissibility(&[1e-4, 200.0, 400.0]).unwrap();
+    let theta1 = 1.0 / a1;
+    let theta2 = (1.0 - l1 * theta1) / a2;
+    assert_relative_eq!(t[0][0].re, l1 * theta1, max_relative = 1e-6);
+    assert_relative_eq!(t[0][1].re, l1 * theta1 + l2 * theta2, max_relative = 1e-6);
+    for (at_200, at_400) in t[1].iter().zip(&t[2]) {
+        assert!(at_200.norm() < 0.05, "left behind at 200 Hz");
+        assert_relative_eq!(at_200.norm() / at_400.norm(), 4.0, max_relative = 0.02);
+    }
+    // Templates without a base nor a ground give none, and say so.
+    let elbow = TemplateSpec::Elbow2Dof(ElbowParameters::default())
+        .build()
+        .unwrap();
+    assert!(elbow.transmissibility_outputs().is_empty());
+    assert!(matches!(
+        elbow.transmissibility(&[1.0]),
+        Err(Error::InvalidParameter { parameter, .. }) if parameter == "input"
+    ));
+}
+
+/// A knee's springs fitted to the magnitude of its ground-to-knee transmissibility
+/// (1 % noise), from the template's defaults: recovered to within 2 %.
+#[test]
+fn fit_recovers_knee_springs_from_its_ground_transmissibility() {
+    let truth = KneeParameters {
+        thigh_spring_n_m: 1800.0,
+        calf_spring_n_m: 700.0,
+        damping_ratio: 0.08,
+        ..Default::default()
+    };
+    let grid: Vec<f64> = (1..=160).map(|i| 0.25 * i as f64).collect();
+    let t = TemplateSpec::KneeDoublePendulum(truth.clone())
+        .build()
+        .unwrap()
+        .transmissibility(&grid)
+        .unwrap();
+    let mut rng = SplitMix(0x4B4E_4545);
+    let magnitude: Vec<f64> = t
+        .iter()
+        .map(|x| x[0].norm() * (1.0 + 0.01 * rng.normal()))
+        .collect();
+    let request = FitRequest {
+        model: TemplateSpec::KneeDoublePendulum(KneeParameters {
+            damping_ratio: 0.08,
+            ..Default::default()
+        }),
+        fit: ["thigh_spring_n_m", "calf_spring_n_m"]
+            .map(|name| FitParameter {
+                name: name.into(),
+                initial: None,
+                lower: None,
+                upper: None,
+            })
+            .to_vec(),
+        measurement: MeasuredFrf {
+            frequency_hz: grid,
+            values: MeasuredValues::Magnitude { magnitude },
+            coherence: None,
+        },
+        input: FitInput::TemplateBase,
+        output_dof: 0,
+        max_iterations: None,
+    };
+    let report = fit_template(&request).unwrap();
+    assert!(
+        !matches!(
+            report.termination,
+            Termination::MaxIterations | Termination::NoImprovement
+        ),
+        "{:?}",
+        report.termination
+    );
+    assert_relative_eq!(report.parameters[0].value, 1800.0, max_relative = 0.02);
+    assert_relative_eq!(report.parameters[1].value, 700.0, max_relative = 0.02);
+    assert!(report.r_squared.unwrap() > 0.99);
+    // The knee has two outputs; a third is named as out of range.
+    let err = fit_template(&FitRequest {
+        output_dof: 2,
+        ..request
+    })
+    .unwrap_err();
+    assert!(err.to_string().contains("output_dof"), "{err}");
 }

@@ -76,10 +76,24 @@ pub async fn load_for_subject(db: &Db, subject_id: i64, code: &str) -> anyhow::R
             )
             .await?;
             // One seed for the session's placements: they see one source (the drill
-            // that the elbow and the knee feel), each with its own sensor noise, so the
+            // that the elbow feels), each with its own sensor noise, so the
             // transmissibility from the tool to the body is coherent (scenario.rs).
+            // The knee is the subject's knee model on the moving ground of the
+            // session's source ([`knee_through_model`]).
             let seed = seed_base + (i * 10) as u64;
-            let block = simulate(*scenario, *placement, DEMO_RATE_HZ, DEMO_DURATION_S, seed)?;
+            let block = match placement {
+                Placement::Knee => {
+                    let source = simulate(
+                        *scenario,
+                        placements[0],
+                        DEMO_RATE_HZ,
+                        DEMO_DURATION_S,
+                        seed,
+                    )?;
+                    knee_through_model(&source, code, seed + 7)?
+                }
+                _ => simulate(*scenario, *placement, DEMO_RATE_HZ, DEMO_DURATION_S, seed)?,
+            };
             crate::samples::append(db, stream.id, &block, ADXL345_LSB_M_S2).await?;
         }
     }
@@ -87,6 +101,86 @@ pub async fn load_for_subject(db: &Db, subject_id: i64, code: &str) -> anyhow::R
         load_comparison(db, subject_id, seed_base + 900).await?;
     }
     Ok(())
+}
+
+/// The springs (each of a pair, N/m) and modal damping ratio of the demo's knees:
+/// the knee template's thigh and calf springs ([`analysis::modal::templates::KneeParameters`]),
+/// with each subject's segments (thesis Table 2). A fit of the knee template to a
+/// demo session's source → knee transmissibility finds them.
+pub const DEMO_KNEE: (f64, f64, f64) = (1800.0, 700.0, 0.15);
+
+/// The knee the demo records: the subject's knee template (segments of thesis
+/// Table 2, springs and damping [`DEMO_KNEE`]) standing on the ground that moves
+/// as `source` does, every axis through the ground-to-knee transmissibility (as one
+/// period of a steady state, [`analysis::signal::filter_periodic`]); then the
+/// sensor's gravity on z, one count of noise and its counts.
+///
+/// # Errors
+/// A subject code that is not one of the thesis's; the model's errors.
+pub fn knee_through_model(
+    source: &SampleBlock,
+    code: &str,
+    seed: u64,
+) -> anyhow::Result<SampleBlock> {
+    use analysis::modal::templates::{KneeParameters, TemplateSpec};
+    let subject = analysis::anthropometry::thesis_subjects()
+        .into_iter()
+        .find(|s| s.code == code)
+        .ok_or_else(|| anyhow::anyhow!("no thesis subject {code}"))?;
+    let (thigh_spring_n_m, calf_spring_n_m, damping_ratio) = DEMO_KNEE;
+    let knee = subject.knee_parameters(&KneeParameters {
+        thigh_spring_n_m,
+        calf_spring_n_m,
+        damping_ratio,
+        ..Default::default()
+    });
+    let built = TemplateSpec::KneeDoublePendulum(knee).build()?;
+    let fs = analysis::units::SampleRate::new(DEMO_RATE_HZ)?;
+    let n = source.t_s.len();
+    // The knee's transmissibility at every bin of the record's DFT.
+    let bins: Vec<f64> = (1..=n / 2)
+        .map(|k| k as f64 * DEMO_RATE_HZ / n as f64)
+        .collect();
+    let knee_t: Vec<_> = built
+        .transmissibility(&bins)?
+        .into_iter()
+        .map(|x| x[0])
+        .collect();
+    let at = |f: f64| {
+        let k = (f * n as f64 / DEMO_RATE_HZ).round() as usize;
+        if k == 0 {
+            Default::default()
+        } else {
+            knee_t[k - 1]
+        }
+    };
+    let mut noise = lcg(seed);
+    let mut axes: [Vec<f64>; 3] = Default::default();
+    for (axis, (out, values)) in axes.iter_mut().zip(source.axes()).enumerate() {
+        let moved = analysis::signal::filter_periodic(values, fs, at)?;
+        let gravity = if axis == 2 {
+            analysis::units::STANDARD_GRAVITY_M_S2
+        } else {
+            0.0
+        };
+        *out = moved
+            .into_iter()
+            .map(|v| ((v + gravity) / ADXL345_LSB_M_S2 + noise()).round() * ADXL345_LSB_M_S2)
+            .collect();
+    }
+    let [x, y, z] = axes;
+    Ok(SampleBlock::new(source.t_s.clone(), x, y, z)?)
+}
+
+/// Uniform noise in [−1, 1) from a fixed sequence (a 64-bit LCG's top bits).
+fn lcg(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
 }
 
 /// Duration of the demo's side-by-side comparison (s).
@@ -129,14 +223,8 @@ async fn load_comparison(db: &Db, subject_id: i64, seed: u64) -> anyhow::Result<
     )?;
     let (gain, offset, lag_s) = COMPARISON_ARDUINO;
     let lag = (lag_s * DEMO_RATE_HZ).round() as usize;
-    // One count of uniform noise, from a fixed sequence (a 64-bit LCG's top bits).
-    let mut state = seed;
-    let mut noise = move || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    // One count of uniform noise.
+    let mut noise = lcg(seed);
     let mut arduino = reference.clone();
     for (axis, column) in [
         &mut arduino.x_m_s2,

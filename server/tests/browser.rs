@@ -93,7 +93,9 @@ fn web_ui_in_headless_chromium() {
     let bin = env!("CARGO_BIN_EXE_vibrolab");
     let _server = Server(
         Command::new(bin)
-            .args(["serve", "--addr", &addr.to_string()])
+            // With the demo study: the models page fits the knee template to a demo
+            // session (its knee is that model on the source's moving ground).
+            .args(["serve", "--demo", "--addr", &addr.to_string()])
             .arg("--data-dir")
             .arg(&data)
             .arg("--web-dir")

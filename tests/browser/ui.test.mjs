@@ -446,6 +446,31 @@ await step('models: template, fill from subject, frequencies, mode shapes, FRF o
   await screenshot('models');
 });
 
+await step('models: the knee template fitted to a demo session converges on the demo knee springs', async () => {
+  await go('#/models');
+  const demo = (await api('GET', '/sessions?limit=200')).items.find((s) => s.condition === 'pavers');
+  const subject = await api('GET', `/subjects/${demo.subject_id}`);
+  await page.getByLabel('Template').selectOption('knee_double_pendulum');
+  await page.getByLabel('Fill from subject').selectOption(String(subject.id));
+  await page.getByRole('button', { name: 'Fill parameters' }).click();
+  await page.getByText(/Filled from subject .*thigh_mass_kg/).waitFor();
+  await page.locator('input[name=damping_ratio]').fill('0.15');
+  await page.locator('#measured').getByLabel('Session').selectOption(String(demo.id));
+  await page.waitForFunction(() => document.querySelector('#measured [name=output]').options.length > 2);
+  const streams = await api('GET', `/sessions/${demo.id}/streams`);
+  await page.locator('#measured').getByLabel('Input stream').selectOption(String(streams.find((s) => s.placement === 'deck').id));
+  await page.locator('#measured').getByLabel('Output stream').selectOption(String(streams.find((s) => s.placement === 'knee').id));
+  const ticked = await page.locator('#fit-params input:checked').evaluateAll((els) => els.map((e) => e.value));
+  assert(ticked.join() === 'thigh_spring_n_m,calf_spring_n_m', `the springs are ticked: ${ticked}`);
+  await page.getByRole('button', { name: 'Fit to the measured transmissibility' }).click();
+  await page.locator('#compare-out .chart.fitted canvas').waitFor();
+  const fit = await page.locator('#compare-out table.kv').textContent();
+  assert(/stopped because\s*(gradient small|step small|cost stalled)/.test(fit), `the fit converged: ${fit}`);
+  const thigh = Number(fit.match(/thigh_spring_n_m\s*([\d.]+)/)[1]);
+  assert(Math.abs(thigh / 1800 - 1) < 0.1, `the demo's thigh springs (1800 N/m) found: ${fit}`);
+  await screenshot('models-knee-fit');
+});
+
 await step('daily exposure: declared task plus a measured one', async () => {
   await go('#/daily');
   await page.getByLabel('Task 1 vibration value (m/s²)').fill('4');

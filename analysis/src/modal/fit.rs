@@ -191,20 +191,41 @@ impl Problem<'_> {
 
     fn model_response(&self, theta: &DVector<f64>) -> Result<Vec<Complex<f64>>> {
         let built = self.template_at(theta)?.build()?;
+        let frequencies = &self.request.measurement.frequency_hz;
+        let output = self.request.output_dof;
+        if matches!(self.request.input, FitInput::TemplateBase) {
+            // The base spring's DOFs, or a moving ground's observed points.
+            let outputs = built.transmissibility_outputs();
+            if outputs.is_empty() {
+                return Err(Error::invalid(
+                    "input",
+                    "this template has no base coupling nor moving ground; use `force` or `excitation`",
+                ));
+            }
+            if output >= outputs.len() {
+                return Err(Error::invalid(
+                    "output_dof",
+                    format!(
+                        "must be < {} (the transmissibility's outputs {outputs:?}), got {output}",
+                        outputs.len()
+                    ),
+                ));
+            }
+            return Ok(built
+                .transmissibility(frequencies)?
+                .iter()
+                .map(|x| x[output])
+                .collect());
+        }
         let n = built.model.dof();
-        if self.request.output_dof >= n {
+        if output >= n {
             return Err(Error::invalid(
                 "output_dof",
-                format!("must be < {n}, got {}", self.request.output_dof),
+                format!("must be < {n}, got {output}"),
             ));
         }
         let input = match &self.request.input {
-            FitInput::TemplateBase => FrfInput::Base(built.base.ok_or_else(|| {
-                Error::invalid(
-                    "input",
-                    "this template has no base coupling; use `force` or `excitation`",
-                )
-            })?),
+            FitInput::TemplateBase => unreachable!("answered above"),
             FitInput::Force { dof } => FrfInput::Force { dof: *dof },
             FitInput::Excitation { name } => {
                 let e = built
@@ -223,8 +244,8 @@ impl Problem<'_> {
                 }
             }
         };
-        let x = complex_responses(&built.model, &self.request.measurement.frequency_hz, &input)?;
-        Ok(x.iter().map(|v| v[self.request.output_dof]).collect())
+        let x = complex_responses(&built.model, frequencies, &input)?;
+        Ok(x.iter().map(|v| v[output]).collect())
     }
 
     fn residuals(&self, theta: &DVector<f64>) -> Result<DVector<f64>> {

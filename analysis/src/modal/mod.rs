@@ -215,6 +215,7 @@ impl ModelSpec {
                     dof_names,
                     base: None,
                     excitations: Vec::new(),
+                    ground: None,
                 })
             }
             Self::Template(template) => template.build(),

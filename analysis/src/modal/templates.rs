@@ -15,7 +15,9 @@
 
 use nalgebra::DMatrix;
 
-use super::frf::BaseCoupling;
+use nalgebra::Complex;
+
+use super::frf::{BaseCoupling, FrfInput, complex_responses};
 use super::{Damping, LinearModel};
 use crate::units::STANDARD_GRAVITY_M_S2;
 use crate::{Error, Result};
@@ -65,13 +67,15 @@ pub struct TemplateSchema {
     /// The generalised coordinates' names, DOF 0 first, as the default parameters
     /// build them (a chain has one per mass).
     pub coordinates: Vec<String>,
-    /// The DOF a body sensor observes by default, the last (the output of a fit to
-    /// a measured transmissibility).
+    /// The output a body sensor observes by default, for a fit to a measured
+    /// transmissibility: the last DOF of a base-coupled template (a chain's tip),
+    /// the first point of a moving ground (the knee); else the last DOF.
     pub output_dof: usize,
+    /// The outputs of its transmissibility (`input: template_base`): its DOFs for
+    /// a base spring, its observed points for a moving ground; empty without.
+    pub transmissibility_outputs: Vec<String>,
     /// How its mode shapes are drawn.
     pub drawing: Drawing,
-    /// Whether it has a base coupling (`input: template_base`, a transmissibility).
-    pub has_base: bool,
     /// The named excitations (`input: {"excitation": {"name"}}`).
     pub excitations: Vec<&'static str>,
     /// The parameters.
@@ -117,6 +121,79 @@ pub struct BuiltModel {
     pub base: Option<BaseCoupling>,
     /// Named force patterns (elbow, knee).
     pub excitations: Vec<NamedExcitation>,
+    /// The ground the springs stand on moving (knee), for transmissibility.
+    pub ground: Option<GroundMotion>,
+}
+
+/// The ground under a template's springs moving transversely by u: every spring's
+/// ground end moves with it, so u enters as the generalised force `Q = q u` (the
+/// springs' stiffness times their lever on each coordinate), and the body's motion
+/// is observed at named points, each a linear combination of the coordinates.
+///
+/// ```text
+/// V = ½ Σ kₛ (cₛᵀθ − u)²   ⇒   K = Σ kₛ cₛ cₛᵀ,   q = Σ kₛ cₛ
+/// X(ω) = (K − ω²M + iωC)⁻¹ q U,   T_point(ω) = pᵀ X / U      (dimensionless)
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroundMotion {
+    /// q: generalised force per metre of ground motion, per DOF.
+    pub force_per_m: Vec<f64>,
+    /// The observed points: name and displacement per unit of each coordinate (m).
+    pub points: Vec<(&'static str, Vec<f64>)>,
+}
+
+impl BuiltModel {
+    /// The outputs of the template's base transmissibility: its DOFs for a base
+    /// spring (sdof, chain), its observed points for a moving ground (knee); none
+    /// without either.
+    pub fn transmissibility_outputs(&self) -> Vec<String> {
+        match (&self.base, &self.ground) {
+            (Some(_), _) => self.dof_names.clone(),
+            (None, Some(g)) => g.points.iter().map(|(n, _)| (*n).to_string()).collect(),
+            (None, None) => Vec::new(),
+        }
+    }
+
+    /// The base transmissibility, output over base (or ground) displacement, at
+    /// each frequency and output ([`Self::transmissibility_outputs`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] (`input`) when the template has neither a base
+    /// nor a moving ground; the FRF's errors.
+    pub fn transmissibility(&self, frequencies_hz: &[f64]) -> Result<Vec<Vec<Complex<f64>>>> {
+        match (&self.base, &self.ground) {
+            (Some(base), _) => {
+                Ok(
+                    complex_responses(&self.model, frequencies_hz, &FrfInput::Base(*base))?
+                        .into_iter()
+                        .map(|x| x.iter().copied().collect())
+                        .collect(),
+                )
+            }
+            (None, Some(ground)) => {
+                let x = complex_responses(
+                    &self.model,
+                    frequencies_hz,
+                    &FrfInput::ForcePattern {
+                        force: ground.force_per_m.clone(),
+                    },
+                )?;
+                Ok(x.iter()
+                    .map(|x| {
+                        ground
+                            .points
+                            .iter()
+                            .map(|(_, p)| p.iter().zip(x.iter()).map(|(w, v)| v * *w).sum())
+                            .collect()
+                    })
+                    .collect())
+            }
+            (None, None) => Err(Error::invalid(
+                "input",
+                "this template has no base coupling nor moving ground: it gives no transmissibility",
+            )),
+        }
+    }
 }
 
 macro_rules! scalar_parameters {
@@ -251,6 +328,7 @@ impl SdofParameters {
                 name: "force",
                 force: vec![1.0],
             }],
+            ground: None,
         })
     }
 }
@@ -377,6 +455,7 @@ impl ElbowParameters {
                     force: vec![0.0, 1.0],
                 },
             ],
+            ground: None,
         })
     }
 }
@@ -481,6 +560,13 @@ impl KneeParameters {
                     force: vec![a1, 0.0],
                 },
             ],
+            // The springs stand on the ground: a pair at the thigh's CG (a₁θ₁), a pair
+            // at the calf's (l₁θ₁ + a₂θ₂); the ground moving carries their ends. The
+            // knee is the thigh's end (l₁θ₁), the ankle the calf's (l₁θ₁ + l₂θ₂).
+            ground: Some(GroundMotion {
+                force_per_m: vec![2.0 * k1 * a1 + 2.0 * k2 * l1, 2.0 * k2 * a2],
+                points: vec![("knee_m", vec![l1, 0.0]), ("ankle_m", vec![l1, l2])],
+            }),
         })
     }
 }
@@ -555,6 +641,7 @@ impl DoublePendulumParameters {
             dof_names: vec!["theta1_rad".into(), "theta2_rad".into()],
             base: None,
             excitations: Vec::new(),
+            ground: None,
         })
     }
 }
@@ -700,6 +787,7 @@ impl ChainParameters {
                 damping_n_s_m: self.dampers_n_s_m.first().copied().unwrap_or(0.0),
             }),
             excitations: Vec::new(),
+            ground: None,
         })
     }
 
@@ -873,7 +961,7 @@ pub fn template_schemas() -> Vec<TemplateSchema> {
 }
 
 /// A template's schema, with what its default parameters build: the coordinates,
-/// the last as the observed DOF, the base coupling and the excitations.
+/// the observed output, the transmissibility's outputs and the excitations.
 fn described(
     spec: TemplateSpec,
     description: &'static str,
@@ -890,10 +978,13 @@ fn described(
         description,
         source,
         dofs,
-        output_dof: built.dof_names.len().saturating_sub(1),
+        output_dof: match (&built.base, &built.ground) {
+            (None, Some(_)) => 0,
+            _ => built.dof_names.len().saturating_sub(1),
+        },
+        transmissibility_outputs: built.transmissibility_outputs(),
         coordinates: built.dof_names,
         drawing,
-        has_base: built.base.is_some(),
         excitations: built.excitations.iter().map(|e| e.name).collect(),
         parameters,
     }

@@ -369,12 +369,13 @@ async fn compare_model(
             if has_input {
                 let (mut in_source, in_nominal) = sources.pop().expect("the input stream");
                 let in_plan = crate::analyses::service::stored_plan(&mut in_source, in_nominal)?;
-                let base = built.base.ok_or_else(|| {
-                    ApiError::validation(
+                let outputs = built.transmissibility_outputs();
+                if outputs.is_empty() {
+                    return Err(ApiError::validation(
                         "model",
-                        "the transmissibility overlay needs a template with a base (sdof, chain)",
-                    )
-                })?;
+                        "the transmissibility overlay needs a template with a base or a moving ground (sdof, chain, knee_double_pendulum)",
+                    ));
+                }
                 // The overlay's Welch segments are at most the samples the two share.
                 use crate::analyses::stored::StoredStream;
                 let overlay = |len: usize, a: &mut StoredStream, b: &mut StoredStream| {
@@ -410,15 +411,26 @@ async fn compare_model(
                     .copied()
                     .filter(|f| *f > 0.0)
                     .collect();
-                let model_frf = modal::frf(&built.model, &frequencies, &FrfInput::Base(base))?;
-                let dof = req.output_dof.unwrap_or(built.model.dof() - 1);
-                let curve = model_frf
-                    .outputs
-                    .get(dof)
-                    .ok_or_else(|| ApiError::validation("output_dof", "no such DOF"))?;
+                // The last DOF of a base spring (a chain's tip), the first point of a
+                // moving ground (the knee), as the template's schema says.
+                let output = req.output_dof.unwrap_or(match built.base {
+                    Some(_) => outputs.len() - 1,
+                    None => 0,
+                });
+                if output >= outputs.len() {
+                    return Err(ApiError::validation(
+                        "output_dof",
+                        format!("must be < {} (the transmissibility's outputs {outputs:?})", outputs.len()),
+                    ));
+                }
+                let model_magnitude = built
+                    .transmissibility(&frequencies)?
+                    .iter()
+                    .map(|x| x[output].norm())
+                    .collect();
                 doc.transmissibility = Some(TransmissibilityOverlay {
                     frequency_hz: frequencies,
-                    model_magnitude: curve.magnitude.clone(),
+                    model_magnitude,
                     measured_magnitude: measured.magnitude.get(1..).unwrap_or_default().to_vec(),
                     coherence: measured.coherence.get(1..).unwrap_or_default().to_vec(),
                 });

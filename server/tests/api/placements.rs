@@ -462,3 +462,97 @@ async fn the_demo_handle_and_elbow_are_coherent(app: TestApp) {
     );
 }
 on_both_backends!(the_demo_handle_and_elbow_are_coherent);
+
+/// The demo's knee is its subject's knee template on the moving ground of the
+/// session's source (springs and damping `DEMO_KNEE`): fitted to the measured
+/// source → knee transmissibility as the models page does it (the template filled
+/// from the subject, the springs from the template's defaults, the coherence as
+/// weights), the fit converges on the demo's springs.
+async fn the_demo_knee_fit_finds_its_springs(app: TestApp) {
+    let admin = app.admin_token().await;
+    for condition in ["pavers", "empty_elbow_90"] {
+        let (session, streams) = app.demo_session(&admin, |c| c == condition).await;
+        let streams = streams.as_array().unwrap();
+        let (source, knee) = (
+            &streams[0],
+            streams.iter().find(|s| s["placement"] == "knee").unwrap(),
+        );
+        let session_doc = get(&app, &admin, &format!("/api/v1/sessions/{session}")).await;
+        let subject = get(
+            &app,
+            &admin,
+            &format!("/api/v1/subjects/{}", session_doc["subject_id"]),
+        )
+        .await;
+        let t = get(
+            &app,
+            &admin,
+            &format!(
+                "/api/v1/sessions/{session}/transmissibility?input={}&output={}&axis=z",
+                source["id"], knee["id"]
+            ),
+        )
+        .await;
+        let column = |name: &str| -> Vec<f64> {
+            t[name]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap_or(0.0))
+                .collect()
+        };
+        let (f, magnitude, coherence) = (
+            column("frequency_hz"),
+            column("magnitude"),
+            column("coherence"),
+        );
+        let keep: Vec<usize> = (0..f.len())
+            .filter(|&i| f[i] > 0.0 && magnitude[i] > 0.0)
+            .collect();
+        let pick = |v: &[f64]| keep.iter().map(|&i| v[i]).collect::<Vec<_>>();
+        let a = &subject["anthropometry"];
+        let mut parameters =
+            serde_json::json!({"damping_ratio": server::demo_sessions::DEMO_KNEE.2});
+        for name in [
+            "thigh_mass_kg",
+            "thigh_length_m",
+            "thigh_cg_m",
+            "calf_mass_kg",
+            "calf_length_m",
+            "calf_cg_m",
+        ] {
+            parameters[name] = a[name].clone();
+        }
+        let (s, fit) = app
+            .call(
+                Some(&admin),
+                Method::POST,
+                "/api/v1/models/fit",
+                Some(serde_json::json!({
+                    "model": {"template": "knee_double_pendulum", "parameters": parameters},
+                    "fit": [{"name": "thigh_spring_n_m"}, {"name": "calf_spring_n_m"}],
+                    "measurement": {"frequency_hz": pick(&f), "magnitude": pick(&magnitude), "coherence": pick(&coherence)},
+                    "input": "template_base",
+                    "output_dof": 0,
+                })),
+            )
+            .await;
+        assert_eq!(s, StatusCode::OK, "{condition}: {fit}");
+        let termination = fit["termination"].as_str().unwrap();
+        assert!(
+            !["max_iterations", "no_improvement"].contains(&termination),
+            "{condition}: {fit}"
+        );
+        let (k1, k2, _) = server::demo_sessions::DEMO_KNEE;
+        let found = |i: usize| fit["parameters"][i]["value"].as_f64().unwrap();
+        assert!(
+            (found(0) / k1 - 1.0).abs() < 0.1,
+            "{condition}: thigh springs {fit}"
+        );
+        assert!(
+            (found(1) / k2 - 1.0).abs() < 0.1,
+            "{condition}: calf springs {fit}"
+        );
+    }
+}
+on_both_backends!(the_demo_knee_fit_finds_its_springs);

@@ -43,7 +43,8 @@ export async function view() {
   const params = main.querySelector('#params');
   const err = main.querySelector('#model-error');
   const current = () => list.find((t) => t.template === form.elements.template.value);
-  const hasBase = () => Boolean(current()?.has_base);
+  // A base spring (sdof, chain) or a moving ground (knee): a transmissibility to compare and fit.
+  const hasBase = () => (current()?.transmissibility_outputs ?? []).length > 0;
   const renderParams = () => {
     const t = current();
     main.querySelector('#template-info').textContent = t ? `${t.description} (${t.source}). DOFs: ${t.dofs}.` : '';
@@ -73,7 +74,8 @@ export async function view() {
   params.addEventListener('change', (e) => {
     if (e.target.dataset.list) renderFitParams();
   });
-  /** The DOF a body sensor observes: the schema's, or a chain's last mass. */
+  /** The transmissibility output a body sensor observes: the schema's (the knee's
+   * knee point, a base-coupled template's last DOF), or a chain's last mass. */
   const outputDof = () => {
     const t = current();
     const masses = params.querySelector('[name=masses_kg]');
@@ -202,7 +204,7 @@ export async function view() {
       if (!f.get('input') || !f.get('output') || f.get('input') === f.get('output')) throw new Error('Choose two different streams of one session to fit to their transmissibility.');
       const names = [...main.querySelectorAll('[name=fit]:checked')].map((c) => c.value);
       if (!names.length) throw new Error('Tick at least one parameter to fit.');
-      if (!hasBase()) throw new Error(`The ${current().template} template has no base coupling, so it gives no transmissibility to fit (its inputs are forces: ${current().excitations.join(', ') || 'a force on a DOF'}); choose sdof or chain.`);
+      if (!hasBase()) throw new Error(`The ${current().template} template has no base coupling nor moving ground, so it gives no transmissibility to fit (its inputs are forces: ${current().excitations.join(', ') || 'a force on a DOF'}); choose sdof, chain or knee_double_pendulum.`);
       const t = await api('GET', `/sessions/${f.get('session')}/transmissibility?input=${f.get('input')}&output=${f.get('output')}&axis=${f.get('axis')}`);
       const keep = t.frequency_hz.map((fr, i) => fr > 0 && t.magnitude[i] > 0);
       const pick = (a) => a.filter((_, i) => keep[i]);
@@ -219,7 +221,25 @@ export async function view() {
         .map((p) => `<tr><th scope="row">${esc(p.name)}</th><td>${num(p.value, 4)} <span class="hint">(from ${num(p.initial, 4)}${p.relative_standard_error != null ? `, ± ${num(100 * p.relative_standard_error, 1)} %` : ''})</span></td></tr>`)
         .join('')}
         ${r.r_squared != null ? `<tr><th scope="row">R² (log magnitude)</th><td>${num(r.r_squared, 4)}</td></tr>` : ''}
-        ${r.termination ? `<tr><th scope="row">stopped because</th><td>${esc(r.termination)}</td></tr>` : ''}</tbody></table>`;
+        ${r.termination ? `<tr><th scope="row">stopped because</th><td>${esc(r.termination.replaceAll('_', ' '))}</td></tr>` : ''}</tbody></table>
+        <h4>Measured and fitted transmissibility</h4><div class="chart fitted"></div>`;
+      // The measured |T| (H1) beside the fitted model's, over the same frequencies.
+      const fitted = await api('POST', '/models/compare', {
+        model: r.model,
+        stream_id: Number(f.get('output')),
+        input_stream_id: Number(f.get('input')),
+        axis: f.get('axis'),
+        output_dof: outputDof(),
+      });
+      const overlay = fitted.transmissibility;
+      await chart(cout.querySelector('.chart.fitted'), {
+        xLabel: 'frequency (Hz)',
+        yLabel: '|T|',
+        logX: true,
+        logY: true,
+        series: [{ label: 'measured |H1|' }, { label: 'fitted model', color: '#d1242f', width: 2 }, { label: 'coherence γ²', scale: 'y2', color: '#8c959f', dash: [4, 4] }],
+        data: [overlay.frequency_hz, overlay.measured_magnitude.map((v) => Math.max(v, 1e-9)), overlay.model_magnitude.map((v) => Math.max(v, 1e-9)), overlay.coherence],
+      });
     } catch (x) {
       showError(cout, x);
     }
