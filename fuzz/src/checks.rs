@@ -6,11 +6,12 @@
 //! test run. A panic is a finding.
 
 use analysis::units::SampleRate;
-use server::http::ingest::{BINARY_HEADER_LEN, Frame, MAX_BATCH_SAMPLES, decode_frame};
+use server::http::ingest::{Frame, decode_frame};
 use server::ingest::parse::{
     FirstLinePolicy, Format, FormatChoice, ParseOptions, Parser, PrintedUnit, SensorScale,
     parse_bytes,
 };
+use server::ingest::protocol::{HEADER_LEN as BINARY_HEADER_LEN, MAX_BATCH_SAMPLES};
 use server::store::codec::{MAGIC, SampleBlock, decode_chunk, encode_chunk, read_header};
 
 /// A target's property: panics on an input that breaks it.

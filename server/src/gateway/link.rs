@@ -8,7 +8,6 @@ use std::time::{Duration, Instant};
 
 use futures_util::{SinkExt, StreamExt};
 use rand::Rng;
-use serde::Deserialize;
 use tokio::sync::{Notify, watch};
 use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::tungstenite::client::IntoClientRequest;
@@ -16,6 +15,7 @@ use tokio_tungstenite::tungstenite::client::IntoClientRequest;
 use super::api::Api;
 use super::spool::Spool;
 use super::status::{LinkState, PortStatus};
+use crate::ingest::protocol::{IngestErrorCode, ServerMessage};
 
 /// Unacknowledged batches in flight at most (memory stays bounded; the rest waits on disk).
 pub const WINDOW: u64 = 16;
@@ -40,17 +40,6 @@ pub struct LinkTask {
     pub status: Arc<PortStatus>,
     /// Fires at shutdown.
     pub stop: watch::Receiver<bool>,
-}
-
-#[derive(Debug, Deserialize)]
-struct Reply {
-    #[serde(rename = "type")]
-    kind: String,
-    next_seq: Option<u64>,
-    code: Option<String>,
-    message: Option<String>,
-    retry_after_s: Option<f64>,
-    duplicate: Option<bool>,
 }
 
 /// Why a connection ended.
@@ -162,7 +151,9 @@ impl LinkTask {
                 _ = self.stop.changed() => return End::Stopped,
             };
             let reply = match message {
-                Ok(Some(Ok(Message::Text(text)))) => serde_json::from_str::<Reply>(text.as_str()),
+                Ok(Some(Ok(Message::Text(text)))) => {
+                    serde_json::from_str::<ServerMessage>(text.as_str())
+                }
                 Ok(Some(Ok(Message::Ping(_) | Message::Pong(_)))) => continue,
                 Ok(Some(Ok(other))) => return retry(format!("unexpected message {other:?}")),
                 Ok(Some(Err(e))) => return retry(e.to_string()),
@@ -170,8 +161,8 @@ impl LinkTask {
                 Err(_) => return retry("no hello from the server".into()),
             };
             match reply {
-                Ok(r) if r.kind == "hello" => {
-                    acked_next = r.next_seq.unwrap_or(0);
+                Ok(ServerMessage::Hello { next_seq, .. }) => {
+                    acked_next = u64::try_from(next_seq).unwrap_or(0);
                     break;
                 }
                 Ok(r) => return self.error_end(&r),
@@ -227,29 +218,38 @@ impl LinkTask {
                 Some(Ok(other)) => return retry(format!("unexpected message {other:?}")),
                 Some(Err(e)) => return retry(e.to_string()),
             };
-            let reply = match serde_json::from_str::<Reply>(text.as_str()) {
+            let reply = match serde_json::from_str::<ServerMessage>(text.as_str()) {
                 Ok(r) => r,
                 Err(e) => return retry(format!("unreadable reply: {e}")),
             };
-            match (reply.kind.as_str(), reply.code.as_deref(), reply.next_seq) {
-                ("ack", _, Some(next)) => {
-                    if reply.duplicate != Some(true) {
+            match reply {
+                ServerMessage::Ack {
+                    duplicate,
+                    next_seq,
+                    ..
+                } => {
+                    if !duplicate {
                         self.status.acked.fetch_add(1, Ordering::Relaxed);
                     }
-                    acked_next = acked_next.max(next);
+                    acked_next = acked_next.max(u64::try_from(next_seq).unwrap_or(0));
                     if let Err(e) = self.acknowledge(acked_next) {
                         self.status.log(&format!("updating the spool: {e}"));
                     }
                 }
-                ("error", Some("sequence_gap"), Some(next)) => {
+                ServerMessage::Error {
+                    code: IngestErrorCode::SequenceGap,
+                    next_seq: Some(next),
+                    ..
+                } => {
                     // Something in flight was lost: resend from where the server is.
+                    let next = u64::try_from(next).unwrap_or(0);
                     acked_next = next;
                     send_next = match self.resume_at(next) {
                         Ok(seq) => seq,
                         Err(why) => return retry(why),
                     };
                 }
-                _ => return self.error_end(&reply),
+                other => return self.error_end(&other),
             }
         }
     }
@@ -281,14 +281,20 @@ impl LinkTask {
         result
     }
 
-    fn error_end(&self, reply: &Reply) -> End {
-        let code = reply.code.clone().unwrap_or_else(|| reply.kind.clone());
-        let message = reply.message.clone().unwrap_or_default();
-        let after = reply
-            .retry_after_s
-            .filter(|s| s.is_finite() && *s >= 0.0)
-            .map_or(Duration::ZERO, |s| Duration::from_secs_f64(s.min(600.0)));
-        if code != "unavailable" {
+    fn error_end(&self, reply: &ServerMessage) -> End {
+        let (code, message, retry_after_s) = match reply {
+            ServerMessage::Error {
+                code,
+                message,
+                retry_after_s,
+                ..
+            } => (code.as_str(), message.as_str(), *retry_after_s),
+            ServerMessage::Hello { .. } => ("hello", "a second hello", None),
+            ServerMessage::Ack { .. } => ("ack", "an ack out of order", None),
+        };
+        let after =
+            retry_after_s.map_or(Duration::ZERO, |s| Duration::from_secs(s.min(600).into()));
+        if code != IngestErrorCode::Unavailable.as_str() {
             // The server refuses a batch this gateway made: a bug, not weather.
             self.status
                 .log(&format!("the server refused a batch ({code}): {message}"));

@@ -9,7 +9,6 @@
 //! (= committed). Usage, guarantees and the time base: `docs/gateway.md`.
 
 pub mod api;
-pub mod frame;
 pub mod link;
 pub mod port;
 pub mod spool;

@@ -14,10 +14,10 @@ use std::time::{Duration, Instant};
 use analysis::units::SampleRate;
 
 use super::SessionClock;
-use super::frame::{self, Frame};
 use super::spool::Spool;
 use super::status::{PortState, PortStatus};
 use crate::ingest::parse::{FirstLinePolicy, FormatChoice, ParseOptions, Parser, TakenSamples};
+use crate::ingest::protocol::{self, BatchFrame};
 
 /// A batch is cut after this long …
 pub const BATCH_INTERVAL: Duration = Duration::from_millis(200);
@@ -123,7 +123,7 @@ struct Pending {
 }
 
 impl Pending {
-    fn frame(&mut self, period_s: f64) -> Option<Frame> {
+    fn frame(&mut self, period_s: f64) -> Option<BatchFrame> {
         if self.counts.is_empty() {
             return None;
         }
@@ -141,7 +141,7 @@ impl Pending {
         } else {
             period_s
         };
-        let frame = Frame {
+        let frame = BatchFrame {
             seq: 0,
             t0_s,
             dt_s,
@@ -162,7 +162,7 @@ struct Batcher {
 }
 
 impl Batcher {
-    fn push(&mut self, taken: &TakenSamples, now_s: f64, out: &mut Vec<Frame>) {
+    fn push(&mut self, taken: &TakenSamples, now_s: f64, out: &mut Vec<BatchFrame>) {
         let mut starts = taken.segment_starts.iter().map(|(i, _)| *i).peekable();
         for i in 0..taken.len() {
             if starts.peek() == Some(&i) {
@@ -170,7 +170,7 @@ impl Batcher {
                 self.timebase.restart();
             }
             if self.timebase.at_segment_start()
-                || self.pending.counts.len() >= BATCH_SAMPLES.min(frame::MAX_SAMPLES)
+                || self.pending.counts.len() >= BATCH_SAMPLES.min(protocol::MAX_BATCH_SAMPLES)
             {
                 out.extend(self.pending.frame(self.period_s));
             }
@@ -333,7 +333,7 @@ impl PortTask {
         }
     }
 
-    fn spool_frame(&self, frame: Frame) {
+    fn spool_frame(&self, frame: BatchFrame) {
         let mut frame = Some(frame);
         while let Some(f) = frame.take() {
             let result = {

@@ -26,15 +26,15 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use super::frame::{self, Frame};
 use crate::ingest::parse::Format;
+use crate::ingest::protocol::{self, BatchFrame};
 
 const LOG: &str = "batches.log";
 const STATE: &str = "state.json";
 const LOCK: &str = "lock";
 const CHECKSUM_LEN: usize = 8;
 /// Largest record payload: a full frame.
-const MAX_RECORD: usize = frame::HEADER_LEN + 12 * frame::MAX_SAMPLES;
+const MAX_RECORD: usize = protocol::HEADER_LEN + protocol::SAMPLE_LEN * protocol::MAX_BATCH_SAMPLES;
 /// Acknowledged bytes at the head of the log above which it is compacted.
 const COMPACT_BYTES: u64 = 8 * 1024 * 1024;
 
@@ -168,7 +168,7 @@ impl Spool {
             if checksum(payload) != sum {
                 break;
             }
-            let Some(frame) = Frame::decode(payload) else {
+            let Ok(frame) = BatchFrame::decode(payload) else {
                 break;
             };
             if self.entries.back().is_some_and(|e| frame.seq <= e.seq) {
@@ -186,7 +186,7 @@ impl Spool {
         at as u64
     }
 
-    fn note(&mut self, frame: &Frame, offset: u64, len: u32) {
+    fn note(&mut self, frame: &BatchFrame, offset: u64, len: u32) {
         self.entries.push_back(Entry {
             seq: frame.seq,
             offset,
@@ -227,7 +227,7 @@ impl Spool {
     ///
     /// # Errors
     /// The write or the fsync failed; the batch is then not in the spool.
-    pub fn append(&mut self, mut frame: Frame) -> io::Result<u64> {
+    pub fn append(&mut self, mut frame: BatchFrame) -> io::Result<u64> {
         frame.seq = self.state.next_seq;
         let payload = frame.encode();
         let mut record = Vec::with_capacity(payload.len() + 4 + CHECKSUM_LEN);
@@ -364,8 +364,8 @@ mod tests {
         dir
     }
 
-    fn frame(t0_s: f64, n: usize) -> Frame {
-        Frame {
+    fn frame(t0_s: f64, n: usize) -> BatchFrame {
+        BatchFrame {
             seq: 0,
             t0_s,
             dt_s: 0.01,
@@ -399,7 +399,7 @@ mod tests {
         assert_eq!(spool.state().carry, b"X: 1.0");
         assert_eq!(spool.state().last_t_s, Some(4.0 + 99.0 * 0.01));
         let bytes = spool.read(3).unwrap().expect("batch 3");
-        let back = Frame::decode(&bytes).unwrap();
+        let back = BatchFrame::decode(&bytes).unwrap();
         assert_eq!((back.seq, back.t0_s, back.counts.len()), (3, 3.0, 100));
         assert_eq!(spool.read(5).unwrap(), None);
         // The server says 4 is next: 0..=3 go; all acknowledged truncates the log.
@@ -477,7 +477,7 @@ mod tests {
         }
         spool.acknowledge_below(38).unwrap();
         assert!(std::fs::metadata(dir.join(LOG)).unwrap().len() < 600_000);
-        let back = Frame::decode(&spool.read(39).unwrap().unwrap()).unwrap();
+        let back = BatchFrame::decode(&spool.read(39).unwrap().unwrap()).unwrap();
         assert_eq!(back.seq, 39);
         drop(spool);
         let (spool, messages) = Spool::open(&dir).unwrap();

@@ -9,7 +9,6 @@ use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade};
 use axum::extract::{Path, State};
 use axum::response::Response;
 use serde::Deserialize;
-use serde_json::json;
 
 use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppQuery;
@@ -17,6 +16,10 @@ use super::streams::authorized_stream;
 use crate::auth::Principal;
 use crate::auth::access::Need;
 use crate::ingest::parse::{FormatChoice, ParseOptions, Parser};
+use crate::ingest::protocol::{
+    BatchFrame, IngestErrorCode, MAX_BATCH_SAMPLES, MAX_FRAME_BYTES, RejectedLine, ServerMessage,
+    TextBatch,
+};
 use crate::samples::{self, SampleError};
 use crate::state::AppState;
 use crate::store::SampleBlock;
@@ -29,15 +32,6 @@ pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new().routes(routes!(ingest))
 }
 
-/// Magic of a binary batch frame.
-pub const BINARY_MAGIC: [u8; 4] = *b"VLB1";
-/// Bytes before the samples in a binary frame.
-pub const BINARY_HEADER_LEN: usize = 40;
-/// Most samples in one batch.
-pub const MAX_BATCH_SAMPLES: usize = 65_536;
-/// Largest frame accepted (a full binary batch plus slack).
-pub const MAX_FRAME_BYTES: usize = BINARY_HEADER_LEN + MAX_BATCH_SAMPLES * 12 + 1024;
-
 /// Options of a text-frame connection.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
 #[into_params(parameter_in = Query)]
@@ -46,15 +40,6 @@ pub struct IngestQuery {
     /// Format of the lines in text frames (default `auto`).
     #[param(value_type = Option<String>)]
     pub format: Option<FormatChoice>,
-}
-
-/// A text batch: raw lines as the sketch printed them.
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct TextBatch {
-    seq: u64,
-    t0_s: f64,
-    lines: String,
 }
 
 /// A decoded batch, ready to store.
@@ -66,8 +51,8 @@ pub struct Batch {
     pub block: SampleBlock,
     /// Their quantum (m/s² per count).
     pub quantum_m_s2: f64,
-    /// Lines of a text batch that are not samples, as `{line, reason}`.
-    pub rejected: Vec<serde_json::Value>,
+    /// Lines of a text batch that are not samples.
+    pub rejected: Vec<RejectedLine>,
 }
 
 /// The payload of a client's data frame.
@@ -83,7 +68,7 @@ pub enum Frame<'a> {
 /// function of the frame, the stream's nominal rate and the `?format=` of the URL.
 pub fn decode_frame(frame: Frame<'_>, rate_hz: f64, format: FormatChoice) -> Result<Batch, String> {
     match frame {
-        Frame::Binary(bytes) => decode_binary(bytes).map(Batch::from),
+        Frame::Binary(bytes) => BatchFrame::decode(bytes).map(Batch::from),
         Frame::Text(text) => decode_text(text, rate_hz, format),
     }
 }
@@ -114,13 +99,18 @@ async fn ingest(
         .on_upgrade(move |socket| session(socket, state, stream.id, stream.sample_rate_hz, format)))
 }
 
-/// Sends a JSON frame; false when the peer is gone or has not read for `within`
+/// Sends a message; false when the peer is gone or has not read for `within`
 /// (a client that stops reading acks must not hold the session forever).
-async fn send(socket: &mut WebSocket, within: Duration, value: serde_json::Value) -> bool {
+async fn send(socket: &mut WebSocket, within: Duration, message: ServerMessage) -> bool {
     matches!(
-        tokio::time::timeout(within, socket.send(Message::Text(value.to_string().into()))).await,
+        tokio::time::timeout(within, socket.send(Message::Text(message.to_json().into()))).await,
         Ok(Ok(()))
     )
+}
+
+/// The database did not answer: back off and retry.
+fn unavailable(message: impl Into<String>) -> ServerMessage {
+    ServerMessage::error(IngestErrorCode::Unavailable, message).retry_after(2)
 }
 
 async fn session(
@@ -134,12 +124,7 @@ async fn session(
     let mut next_seq = match samples_next_seq(&state, stream_id).await {
         Ok(n) => n,
         Err(e) => {
-            let _ = send(
-                &mut socket,
-                idle,
-                json!({"type": "error", "code": "unavailable", "message": e, "retry_after_s": 2}),
-            )
-            .await;
+            let _ = send(&mut socket, idle, unavailable(e)).await;
             return;
         }
     };
@@ -148,11 +133,21 @@ async fn session(
         Ok(c) => c,
         Err(e) => {
             tracing::warn!(error = %e, "reading the stream's calibration");
-            let _ = send(&mut socket, idle, json!({"type": "error", "code": "unavailable", "message": "the database is unavailable; retry shortly", "retry_after_s": 2})).await;
+            let _ = send(
+                &mut socket,
+                idle,
+                unavailable("the database is unavailable; retry shortly"),
+            )
+            .await;
             return;
         }
     };
-    let hello = json!({"type": "hello", "stream_id": stream_id, "next_seq": next_seq, "sample_rate_hz": rate_hz, "max_batch_samples": MAX_BATCH_SAMPLES});
+    let hello = ServerMessage::Hello {
+        stream_id,
+        next_seq,
+        sample_rate_hz: rate_hz,
+        max_batch_samples: MAX_BATCH_SAMPLES,
+    };
     if !send(&mut socket, idle, hello).await {
         return;
     }
@@ -166,7 +161,8 @@ async fn session(
                     "nothing received for {:.1} s; reconnect to resume",
                     idle.as_secs_f64()
                 );
-                let _ = send(&mut socket, idle, json!({"type": "error", "code": "idle_timeout", "message": message, "next_seq": next_seq})).await;
+                let timeout = ServerMessage::error(IngestErrorCode::IdleTimeout, message);
+                let _ = send(&mut socket, idle, timeout.at(next_seq)).await;
                 let close = Message::Close(Some(CloseFrame {
                     code: 1001,
                     reason: "idle timeout".into(),
@@ -184,16 +180,27 @@ async fn session(
         let batch = match decoded {
             Ok(batch) => batch,
             Err(message) => {
-                if !send(&mut socket, idle, json!({"type": "error", "code": "malformed_batch", "message": message, "next_seq": next_seq})).await {
+                let malformed = ServerMessage::error(IngestErrorCode::MalformedBatch, message);
+                if !send(&mut socket, idle, malformed.at(next_seq)).await {
                     break;
                 }
                 continue;
             }
         };
         let reply = if batch.seq < next_seq {
-            json!({"type": "ack", "seq": batch.seq, "accepted": 0, "duplicate": true, "next_seq": next_seq})
+            ServerMessage::Ack {
+                seq: batch.seq,
+                accepted: 0,
+                duplicate: true,
+                rejected: Vec::new(),
+                next_seq,
+            }
         } else if batch.seq > next_seq {
-            json!({"type": "error", "code": "sequence_gap", "message": format!("expected batch {next_seq}, got {}", batch.seq), "next_seq": next_seq})
+            ServerMessage::error(
+                IngestErrorCode::SequenceGap,
+                format!("expected batch {next_seq}, got {}", batch.seq),
+            )
+            .at(next_seq)
         } else {
             match samples::append_batch(
                 &state.db,
@@ -212,19 +219,28 @@ async fn session(
                         Metrics::add(&state.metrics.samples_ingested, batch.block.len() as u64);
                         publish(&state, stream_id, &batch, calibration.as_ref());
                     }
-                    json!({"type": "ack", "seq": batch.seq, "accepted": if stored { batch.block.len() } else { 0 },
-                           "duplicate": !stored, "rejected": batch.rejected, "next_seq": next_seq})
+                    ServerMessage::Ack {
+                        seq: batch.seq,
+                        accepted: if stored { batch.block.len() } else { 0 },
+                        duplicate: !stored,
+                        rejected: batch.rejected,
+                        next_seq,
+                    }
                 }
                 Err(SampleError::Codec(e)) => {
-                    json!({"type": "error", "code": "invalid_batch", "message": e.to_string(), "next_seq": next_seq})
+                    ServerMessage::error(IngestErrorCode::InvalidBatch, e.to_string()).at(next_seq)
                 }
                 Err(SampleError::Db(e)) if is_storage_full(&e) => {
                     tracing::error!(error = %e, stream_id, "ingest batch not committed: storage full");
-                    json!({"type": "error", "code": "storage_full", "message": "the database is full; the batch was not stored", "next_seq": next_seq})
+                    ServerMessage::error(
+                        IngestErrorCode::StorageFull,
+                        "the database is full; the batch was not stored",
+                    )
+                    .at(next_seq)
                 }
                 Err(e @ (SampleError::Db(_) | SampleError::Spool(_))) => {
                     tracing::warn!(error = %e, stream_id, "ingest batch not committed");
-                    json!({"type": "error", "code": "unavailable", "message": "the batch was not committed; back off and resend", "retry_after_s": 2, "next_seq": next_seq})
+                    unavailable("the batch was not committed; back off and resend").at(next_seq)
                 }
             }
         };
@@ -266,87 +282,21 @@ async fn samples_next_seq(state: &AppState, stream_id: i64) -> Result<i64, Strin
         })
 }
 
-fn f64_at(bytes: &[u8], at: usize) -> f64 {
-    let mut b = [0u8; 8];
-    b.copy_from_slice(&bytes[at..at + 8]);
-    f64::from_le_bytes(b)
-}
-
-/// Decodes a binary batch frame (layout in docs/ingest-protocol.md).
-pub fn decode_binary(bytes: &[u8]) -> Result<SampleBlockFrame, String> {
-    if bytes.len() < BINARY_HEADER_LEN {
-        return Err(format!(
-            "a binary batch has a {BINARY_HEADER_LEN}-byte header; got {} bytes",
-            bytes.len()
-        ));
-    }
-    if bytes[0..4] != BINARY_MAGIC {
-        return Err("a binary batch starts with the magic bytes VLB1".into());
-    }
-    let mut seq = [0u8; 8];
-    seq.copy_from_slice(&bytes[4..12]);
-    let seq = u64::from_le_bytes(seq);
-    let (t0_s, dt_s, quantum) = (f64_at(bytes, 12), f64_at(bytes, 20), f64_at(bytes, 28));
-    let mut n = [0u8; 4];
-    n.copy_from_slice(&bytes[36..40]);
-    let n = u32::from_le_bytes(n) as usize;
-    if seq > i64::MAX as u64 {
-        return Err("seq is out of range".into());
-    }
-    if !t0_s.is_finite() {
-        return Err("t0_s must be finite".into());
-    }
-    if !(dt_s.is_finite() && dt_s > 0.0) {
-        return Err("dt_s must be a positive number of seconds".into());
-    }
-    if !(quantum.is_finite() && quantum > 0.0) {
-        return Err("quantum_m_s2 must be positive".into());
-    }
-    if n > MAX_BATCH_SAMPLES {
-        return Err(format!(
-            "at most {MAX_BATCH_SAMPLES} samples per batch, got {n}"
-        ));
-    }
-    if bytes.len() != BINARY_HEADER_LEN + n * 12 {
-        return Err(format!(
-            "{n} samples need {} bytes, the frame has {}",
-            BINARY_HEADER_LEN + n * 12,
-            bytes.len()
-        ));
-    }
-    let mut block = SampleBlock::with_capacity(n);
-    for i in 0..n {
-        let at = BINARY_HEADER_LEN + i * 12;
-        let count = |k: usize| {
-            let mut b = [0u8; 4];
-            b.copy_from_slice(&bytes[at + 4 * k..at + 4 * k + 4]);
-            f64::from(i32::from_le_bytes(b)) * quantum
-        };
-        block.push(t0_s + i as f64 * dt_s, [count(0), count(1), count(2)]);
-    }
-    Ok(SampleBlockFrame {
-        seq: seq as i64,
-        block,
-        quantum_m_s2: quantum,
-    })
-}
-
-/// A decoded binary frame.
-pub struct SampleBlockFrame {
-    /// Batch sequence number.
-    pub seq: i64,
-    /// The samples.
-    pub block: SampleBlock,
-    /// Their quantum (m/s² per count).
-    pub quantum_m_s2: f64,
-}
-
-impl From<SampleBlockFrame> for Batch {
-    fn from(f: SampleBlockFrame) -> Self {
+/// A decoded binary batch: its counts times its quantum, at `t0_s + i·dt_s`.
+impl From<BatchFrame> for Batch {
+    fn from(frame: BatchFrame) -> Self {
+        let mut block = SampleBlock::with_capacity(frame.counts.len());
+        let q = frame.quantum_m_s2;
+        for (i, [x, y, z]) in frame.counts.iter().enumerate() {
+            block.push(
+                frame.t0_s + i as f64 * frame.dt_s,
+                [f64::from(*x) * q, f64::from(*y) * q, f64::from(*z) * q],
+            );
+        }
         Batch {
-            seq: f.seq,
-            block: f.block,
-            quantum_m_s2: f.quantum_m_s2,
+            seq: i64::try_from(frame.seq).unwrap_or(i64::MAX),
+            block,
+            quantum_m_s2: q,
             rejected: Vec::new(),
         }
     }
@@ -369,7 +319,10 @@ fn decode_text(text: &str, rate_hz: f64, format: FormatChoice) -> Result<Batch, 
     let rejected = capture
         .rejected
         .iter()
-        .map(|r| json!({"line": r.line, "reason": r.reason}))
+        .map(|r| RejectedLine {
+            line: r.line,
+            reason: r.reason,
+        })
         .collect();
     if capture.samples.x_m_s2.len() > MAX_BATCH_SAMPLES {
         return Err(format!(

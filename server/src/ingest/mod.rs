@@ -3,6 +3,7 @@
 
 pub mod meter_log;
 pub mod parse;
+pub mod protocol;
 pub mod recording;
 pub mod uff;
 pub mod upload;

@@ -437,7 +437,7 @@ async fn an_oversize_frame_closes_the_connection_and_stores_nothing() {
     .await
     .unwrap();
     assert_eq!(next_json(&mut ws).await["accepted"], 10);
-    let limit = server::http::ingest::MAX_FRAME_BYTES;
+    let limit = server::ingest::protocol::MAX_FRAME_BYTES;
     let n = ((limit - 40) / 12 + 1) as u32;
     let oversize = raw_frame(1, 0.1, 1e-3, LSB, n, n as usize * 12);
     assert!(oversize.len() > limit);
