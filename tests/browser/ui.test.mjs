@@ -13,7 +13,7 @@
 // Any console error or page error fails the run. Screenshots of each page go to
 // $VIBROLAB_ARTIFACTS (default target/browser-artifacts).
 
-import { spawn } from 'node:child_process';
+import { execFileSync, spawn } from 'node:child_process';
 import { existsSync, mkdirSync, mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
@@ -743,6 +743,22 @@ await step('PDF report download', async () => {
   // Fetched by the page (which shows its progress meanwhile), then saved.
   await page.locator('#report-status', { hasText: 'report saved' }).waitFor({ timeout: 10_000 });
   console.log(`     report ${file}`);
+});
+
+await step("the demo's scooter session (a standing rider's deck) opens as whole-body, and its PDF says so", async () => {
+  const scooter = (await api('GET', '/sessions?limit=200')).items.find((s) => s.condition === 'pavers');
+  await go(`#/sessions/${scooter.id}`);
+  const [deck, knee] = [0, 1].map((i) => page.locator('section.stream .exposure').nth(i));
+  await deck.getByText('Exposure (whole-body)').waitFor();
+  await knee.getByText('Transmitted vibration (whole-body)').waitFor();
+  const [download] = await Promise.all([page.waitForEvent('download'), page.locator('#report-pdf').click()]);
+  const file = join(ARTIFACTS, `session-${scooter.id}-scooter.pdf`);
+  await download.saveAs(file);
+  // The PDF's own text, as poppler reads it.
+  const text = execFileSync('pdftotext', ['-layout', file, '-']).toString();
+  assert(/Whole-body vibration exposure report/.test(text), `the PDF's title: ${text.slice(0, 300)}`);
+  assert(!/Hand-arm vibration exposure report/.test(text), 'not a hand-arm report');
+  await screenshot('session-scooter-whole-body');
 });
 
 await step('tablet viewport: the session view reflows without horizontal scrolling', async () => {
