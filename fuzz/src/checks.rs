@@ -12,7 +12,8 @@ use server::ingest::parse::{
     parse_bytes,
 };
 use server::ingest::protocol::{HEADER_LEN as BINARY_HEADER_LEN, MAX_BATCH_SAMPLES};
-use server::store::codec::{MAGIC, SampleBlock, decode_chunk, encode_chunk, read_header};
+use server::store::SampleBlock;
+use server::store::codec::{MAGIC, decode_chunk, encode_chunk, read_header};
 
 /// A target's property: panics on an input that breaks it.
 pub type Check = fn(&[u8]);

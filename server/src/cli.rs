@@ -5,6 +5,9 @@ use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
+pub use crate::gateway::GatewayArgs;
+pub use crate::simulate::SimulateArgs;
+
 /// Vibrolab: human vibration measurement and biomechanical modelling.
 #[derive(Debug, Parser)]
 #[command(name = "vibrolab", version, about, long_about = None)]
@@ -208,65 +211,4 @@ pub struct ParseArgs {
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
-}
-
-/// Options of `vibrolab simulate`.
-#[derive(Debug, clap::Args)]
-#[command(group(clap::ArgGroup::new("output").required(true).args(["pty", "stdout"])))]
-pub struct SimulateArgs {
-    /// Write to this path (one end of a `socat` pty pair); paced in real time.
-    #[arg(long)]
-    pub pty: Option<PathBuf>,
-    /// Write to stdout, as fast as possible unless --realtime.
-    #[arg(long)]
-    pub stdout: bool,
-    /// adafruit_sensortest, serial_plotter, sparkfun_example or csv.
-    #[arg(long, default_value = "adafruit_sensortest")]
-    pub format: crate::simulate::SketchFormat,
-    /// Data rate (Hz), 1 to 3200.
-    #[arg(long, default_value_t = 400.0)]
-    pub rate: f64,
-    /// at_rest, drill_empty, drill_wood, drill_concrete, scooter_asphalt or scooter_pavers.
-    #[arg(long, default_value = "drill_empty")]
-    pub scenario: crate::scenario::Scenario,
-    /// drill (handle), elbow, knee or scooter (deck).
-    #[arg(long, default_value = "drill")]
-    pub placement: crate::scenario::Placement,
-    /// Seed of the simulation.
-    #[arg(long, default_value_t = 1)]
-    pub seed: u64,
-    /// Stop after this many seconds (default: never with --pty, 10 s with --stdout).
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Pace the samples in real time (the default with --pty).
-    #[arg(long, conflicts_with = "no_realtime")]
-    pub realtime: bool,
-    /// Write as fast as possible (the default with --stdout).
-    #[arg(long)]
-    pub no_realtime: bool,
-}
-
-/// Options of `vibrolab gateway`.
-#[derive(Debug, clap::Args)]
-pub struct GatewayArgs {
-    /// The server, `http://host:port`.
-    #[arg(long, env = "VIBROLAB_SERVER")]
-    pub server: String,
-    /// An API token (researcher member of the session's study, or admin).
-    #[arg(long, env = "VIBROLAB_TOKEN", hide_env_values = true)]
-    pub token: String,
-    /// The session the streams belong to.
-    #[arg(long)]
-    pub session: i64,
-    /// A serial port and the placement it measures, `PATH=PLACEMENT[:LABEL][@BAUD]`
-    /// (baud 115200 by default; a label tells co-located sensors apart, e.g.
-    /// `/dev/ttyACM1=elbow:reference`); repeat for several sensors.
-    #[arg(long, required = true)]
-    pub port: Vec<crate::gateway::PortSpec>,
-    /// Directory of the on-disk spool (batches wait here until acknowledged).
-    #[arg(long, env = "VIBROLAB_SPOOL", default_value = "vibrolab-spool")]
-    pub spool: PathBuf,
-    /// Nominal sample rate (Hz) of a stream the gateway creates.
-    #[arg(long, default_value_t = 400.0)]
-    pub rate: f64,
 }

@@ -208,3 +208,23 @@ impl Calibration {
         Ok(())
     }
 }
+
+/// A stream's label, checked: `""` (none) or up to 32 ASCII letters, digits, `-`, `_`
+/// (so that the gateway can name a spool directory after it).
+///
+/// # Errors
+/// 422 naming `label`.
+pub fn stream_label(label: &str) -> Result<String, crate::error::ApiError> {
+    let label = label.trim();
+    if label.len() > 32
+        || !label
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_'))
+    {
+        return Err(crate::error::ApiError::validation(
+            "label",
+            "must be at most 32 ASCII letters, digits, '-' or '_'",
+        ));
+    }
+    Ok(label.to_string())
+}

@@ -16,37 +16,19 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use serde::{Deserialize, Serialize};
 use tokio::sync::broadcast;
 
 use crate::db::Db;
+pub use crate::db::notify::{BatchNotice, NOTIFY_CHANNEL};
 use crate::store::SampleBlock;
 
 /// Frames a viewer may fall behind before it skips.
 pub const VIEWER_BUFFER: usize = 64;
 /// Points per frame sent to viewers (min/max decimated).
 pub const POINTS_PER_FRAME: usize = 240;
-/// The PostgreSQL notification channel of committed ingest batches.
-pub const NOTIFY_CHANNEL: &str = "vibrolab_live";
 
 /// One committed batch, decimated for display, as JSON text.
 pub type LiveFrame = Arc<str>;
-
-/// What a committed ingest batch tells the other replicas (well under the 8000-byte
-/// NOTIFY limit): where to read it, not the samples.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct BatchNotice {
-    /// [`LiveHub::origin`] of the process that committed it.
-    pub origin: u64,
-    /// The stream.
-    pub stream_id: i64,
-    /// The ingest batch's sequence number.
-    pub seq: i64,
-    /// Sequence number of its first stored chunk.
-    pub first_chunk: i64,
-    /// Chunks it was stored in (consecutive from `first_chunk`).
-    pub chunks: i64,
-}
 
 /// The per-stream channels of this process.
 #[derive(Debug)]

@@ -4,14 +4,14 @@
 use crate::db::{self, Db, ingest_writer::IngestWriter, samples::StoredChunk};
 use crate::store::{self, ContentDigest, SampleBlock, codec};
 
-impl From<crate::ingest::parse::Samples> for SampleBlock {
-    /// The parsed samples as a block, moving the columns (the line numbers are dropped).
-    fn from(s: crate::ingest::parse::Samples) -> Self {
-        SampleBlock {
-            t_s: s.t_s,
-            x_m_s2: s.x_m_s2,
-            y_m_s2: s.y_m_s2,
-            z_m_s2: s.z_m_s2,
+/// Samples the codec refuses are the request's fault (422 naming `samples`); the
+/// database's and the spool's failures are the server's.
+impl From<SampleError> for crate::error::ApiError {
+    fn from(e: SampleError) -> Self {
+        match e {
+            SampleError::Codec(c) => Self::validation("samples", c.to_string()),
+            SampleError::Db(d) => d.into(),
+            SampleError::Spool(e) => Self::internal(e),
         }
     }
 }

@@ -29,6 +29,7 @@
 use std::fmt::Write as _;
 use std::fs::OpenOptions;
 use std::io::{self, Write};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::str::FromStr;
 use std::time::{Duration, Instant};
@@ -38,9 +39,44 @@ use analysis::units::STANDARD_GRAVITY_M_S2;
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 
-use crate::cli::SimulateArgs;
 use crate::ingest::parse::Format;
 use crate::scenario::{SimulatedSample, Simulation};
+
+/// Options of `vibrolab simulate`.
+#[derive(Debug, clap::Args)]
+#[command(group(clap::ArgGroup::new("output").required(true).args(["pty", "stdout"])))]
+pub struct SimulateArgs {
+    /// Write to this path (one end of a `socat` pty pair); paced in real time.
+    #[arg(long)]
+    pub pty: Option<PathBuf>,
+    /// Write to stdout, as fast as possible unless --realtime.
+    #[arg(long)]
+    pub stdout: bool,
+    /// adafruit_sensortest, serial_plotter, sparkfun_example or csv.
+    #[arg(long, default_value = "adafruit_sensortest")]
+    pub format: SketchFormat,
+    /// Data rate (Hz), 1 to 3200.
+    #[arg(long, default_value_t = 400.0)]
+    pub rate: f64,
+    /// at_rest, drill_empty, drill_wood, drill_concrete, scooter_asphalt or scooter_pavers.
+    #[arg(long, default_value = "drill_empty")]
+    pub scenario: crate::scenario::Scenario,
+    /// drill (handle), elbow, knee or scooter (deck).
+    #[arg(long, default_value = "drill")]
+    pub placement: crate::scenario::Placement,
+    /// Seed of the simulation.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Stop after this many seconds (default: never with --pty, 10 s with --stdout).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Pace the samples in real time (the default with --pty).
+    #[arg(long, conflicts_with = "no_realtime")]
+    pub realtime: bool,
+    /// Write as fast as possible (the default with --stdout).
+    #[arg(long)]
+    pub no_realtime: bool,
+}
 
 /// `Serial.println`'s line end on the wire.
 pub const CRLF: &str = "\r\n";

@@ -27,7 +27,7 @@ pub struct AppState {
     /// Stores WebSocket ingest batches (grouped into shared transactions on SQLite).
     pub ingest_writer: Arc<crate::db::ingest_writer::IngestWriter>,
     /// The stored analyses being computed, and how far they are.
-    pub progress: Arc<crate::analyses::progress::ProgressBoard>,
+    pub progress: Arc<crate::progress::ProgressBoard>,
 }
 
 impl AppState {
@@ -51,7 +51,10 @@ impl AppState {
 
     /// Runs CPU-heavy `work` on the blocking pool, at most `cpu_workers` at a time,
     /// carrying the current tracing span.
-    pub async fn run_cpu<T, F>(&self, work: F) -> Result<T, crate::http::error::ApiError>
+    ///
+    /// # Errors
+    /// [`CpuPoolError`] when the pool is closed or `work` panicked.
+    pub async fn run_cpu<T, F>(&self, work: F) -> Result<T, CpuPoolError>
     where
         T: Send + 'static,
         F: FnOnce() -> T + Send + 'static,
@@ -60,10 +63,29 @@ impl AppState {
             .cpu
             .acquire()
             .await
-            .map_err(crate::http::error::ApiError::internal)?;
+            .map_err(|e| CpuPoolError(e.to_string()))?;
         let span = tracing::Span::current();
         tokio::task::spawn_blocking(move || span.in_scope(work))
             .await
-            .map_err(crate::http::error::ApiError::internal)
+            .map_err(|e| CpuPoolError(e.to_string()))
+    }
+}
+
+/// The CPU pool could not run a piece of work (closed at shutdown, or the work
+/// panicked): an internal error for whoever asked.
+#[derive(Debug)]
+pub struct CpuPoolError(pub String);
+
+impl std::fmt::Display for CpuPoolError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "the CPU pool could not run the work: {}", self.0)
+    }
+}
+
+impl std::error::Error for CpuPoolError {}
+
+impl From<CpuPoolError> for crate::error::ApiError {
+    fn from(e: CpuPoolError) -> Self {
+        Self::internal(e)
     }
 }

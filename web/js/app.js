@@ -2,6 +2,7 @@
 // the session cookie (api.js).
 import { api } from './api.js';
 import { page, onSubmit, esc } from './ui.js';
+import { leavePage, setCurrentUser } from './context.js';
 
 const routes = [
   [/^#\/studies$/, () => import('./pages/studies.js').then((m) => m.list())],
@@ -35,15 +36,6 @@ const foldNav = () => {
   menu.setAttribute('aria-expanded', 'false');
   document.body.classList.remove('nav-open');
 };
-let me = null;
-let cleanup = null;
-
-/** Pages that hold resources (WebSockets) register a cleanup run on the next route. */
-export function onLeave(fn) {
-  cleanup = fn;
-}
-
-export const currentUser = () => me;
 
 function signIn() {
   nav.hidden = true;
@@ -66,17 +58,12 @@ function signIn() {
 
 async function route() {
   delete document.body.dataset.route;
-  if (cleanup) {
-    try {
-      cleanup();
-    } catch {
-      /* the page is gone either way */
-    }
-    cleanup = null;
-  }
+  leavePage();
+  let me;
   try {
     me = await api('GET', '/me');
   } catch (err) {
+    setCurrentUser(me);
     if (err.status === 401) return signIn();
     page('Vibrolab', `<p class="error" role="alert">${esc(err.message)}</p>`);
     return;
@@ -112,7 +99,7 @@ document.getElementById('logout').addEventListener('click', async () => {
   try {
     await api('POST', '/auth/logout');
   } finally {
-    me = null;
+    setCurrentUser(null);
     location.hash = '';
     signIn();
   }

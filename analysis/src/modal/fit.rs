@@ -84,8 +84,9 @@ pub struct MeasuredFrf {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum FitInput {
-    /// The template's base coupling (transmissibility; SDOF, chain), rebuilt with
-    /// the trial parameters.
+    /// The template's transmissibility, rebuilt with the trial parameters: its base
+    /// spring (sdof, chain: the outputs are its DOFs) or its moving ground (the knee:
+    /// the outputs are its observed points, `knee_m`, `ankle_m`).
     TemplateBase,
     /// A unit force on a DOF (receptance).
     Force {
@@ -111,7 +112,8 @@ pub struct FitRequest {
     pub measurement: MeasuredFrf,
     /// The model input.
     pub input: FitInput,
-    /// The observed DOF (0-based).
+    /// The observed output (0-based): a DOF, or for `template_base` an index into
+    /// the template's transmissibility outputs.
     pub output_dof: usize,
     /// Iteration limit (default 100, at most 10 000).
     #[serde(default)]

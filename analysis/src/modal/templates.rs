@@ -49,7 +49,8 @@ pub struct ParameterSchema {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub choices: Option<&'static [&'static str]>,
     /// Whether `POST /models/fit` may fit it (each entry of a list, as
-    /// `stiffnesses_n_m[0]`); constants (gravity) and choices are not fitted.
+    /// `stiffnesses_n_m[0]`), from a start above 0 (the fit works on the logarithm
+    /// of each parameter); constants (gravity) and choices are not fitted.
     pub fittable: bool,
 }
 
@@ -98,6 +99,10 @@ pub enum Drawing {
         /// Each segment's direction at rest, degrees from the forward horizontal,
         /// counter-clockwise (−90: hanging down).
         rest_angles_deg: [f64; 2],
+        /// The sense of each segment's coordinate: +1 counter-clockwise, −1
+        /// clockwise (the elbow's torsion bar twists by θ₁ + θ₂, K₁₂ = +k₃: its two
+        /// angles turn opposite ways).
+        senses: [f64; 2],
     },
 }
 
@@ -922,6 +927,7 @@ pub fn template_schemas() -> Vec<TemplateSchema> {
                 lengths: ["upper_arm_length_m", "forearm_length_m"],
                 dofs: [1, 0],
                 rest_angles_deg: [-90.0, 0.0],
+                senses: [-1.0, 1.0],
             },
             ElbowParameters::scalar_schema(),
         ),
@@ -934,6 +940,7 @@ pub fn template_schemas() -> Vec<TemplateSchema> {
                 lengths: ["thigh_length_m", "calf_length_m"],
                 dofs: [0, 1],
                 rest_angles_deg: [-90.0, -90.0],
+                senses: [1.0, 1.0],
             },
             KneeParameters::scalar_schema(),
         ),
@@ -946,6 +953,7 @@ pub fn template_schemas() -> Vec<TemplateSchema> {
                 lengths: ["length_m", "length_m"],
                 dofs: [0, 1],
                 rest_angles_deg: [-90.0, -90.0],
+                senses: [1.0, 1.0],
             },
             pendulum,
         ),

@@ -15,7 +15,6 @@ use serde::Serialize;
 use crate::domain::Calibration;
 use crate::store::SampleBlock;
 
-pub mod progress;
 pub mod service;
 pub mod stored;
 
@@ -369,7 +368,7 @@ pub struct WeightedSignalDocument {
 /// its least and greatest value per axis.
 #[derive(Debug, Clone, Serialize, serde::Deserialize, utoipa::ToSchema)]
 pub struct WeightedSignalSeries {
-    /// Times, s from the stream's first sample.
+    /// Times, s, on the stream's own clock (as its samples' `t_s`).
     pub t_s: Vec<f64>,
     /// x least, m/s².
     pub x_min_m_s2: Vec<f64>,

@@ -13,7 +13,7 @@ use serde_json::{Value, json};
 use crate::analyses::{self, ExposureChoices, SOFTWARE_VERSION};
 use crate::db::{self, analyses::AnalysisKey, streams::Stream};
 use crate::domain::Calibration;
-use crate::http::error::{ApiError, ApiResult};
+use crate::error::{ApiError, ApiResult};
 use crate::samples;
 use crate::state::AppState;
 use crate::store::ContentDigest;

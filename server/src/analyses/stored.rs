@@ -66,7 +66,7 @@ pub struct StoredStream {
     /// Queries made to the database so far (pages and header pages).
     queries: std::sync::atomic::AtomicUsize,
     /// Where the passes over the values count the samples they read
-    /// ([`super::progress`]).
+    /// ([`crate::progress`]).
     progress: Option<std::sync::Arc<std::sync::atomic::AtomicU64>>,
 }
 
@@ -111,7 +111,7 @@ impl StoredStream {
     }
 
     /// The same stream, counting the samples its passes over the values read into
-    /// `read` (an analysis's [`super::progress::Tracker`]).
+    /// `read` (an analysis's [`crate::progress::Tracker`]).
     pub fn with_progress(mut self, read: std::sync::Arc<std::sync::atomic::AtomicU64>) -> Self {
         self.progress = Some(read);
         self
@@ -576,7 +576,7 @@ mod tests {
             let stored = || stored_stream(stream.id, content.chunks());
             let m = Measurement::new(block, None, Some(400.0), None).unwrap();
             let whole = exposure(&m, kind, 8.0, choices).unwrap();
-            let board = std::sync::Arc::new(crate::analyses::progress::ProgressBoard::default());
+            let board = std::sync::Arc::new(crate::progress::ProgressBoard::default());
             let tracker = board.start(stream.id, "exposure", 60_000);
             let mut kept = stored().with_progress(tracker.counter());
             let from_kept = exposure_replay(&mut kept, 400.0, kind, 8.0, choices).unwrap();

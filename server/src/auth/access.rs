@@ -5,7 +5,7 @@
 
 use crate::db::{self, Db};
 use crate::domain::{Role, StudyRole};
-use crate::http::error::ApiError;
+use crate::error::ApiError;
 
 use super::Principal;
 

@@ -11,17 +11,13 @@ pub mod access;
 
 use argon2::Argon2;
 use argon2::password_hash::{PasswordHash, PasswordHasher, PasswordVerifier, SaltString};
-use axum::extract::FromRequestParts;
+use axum::http::header;
 use axum::http::request::Parts;
-use axum::http::{Method, header};
 use base64::Engine;
 use rand::RngCore;
-use sha2::{Digest, Sha256};
 
-use crate::db;
 use crate::domain::Role;
-use crate::http::error::ApiError;
-use crate::state::AppState;
+use crate::error::ApiError;
 
 /// Name of the browser session cookie.
 pub const SESSION_COOKIE: &str = "vibrolab_session";
@@ -111,12 +107,7 @@ pub fn new_secret(prefix: &str) -> String {
     )
 }
 
-/// SHA-256 of a secret, hex: what is stored instead of the secret. Secrets are
-/// 256-bit random, so a fast hash is enough (no dictionary to attack).
-pub fn secret_hash(secret: &str) -> String {
-    let digest = Sha256::digest(secret.as_bytes());
-    digest.iter().map(|b| format!("{b:02x}")).collect()
-}
+pub use crate::store::digest::sha256_hex as secret_hash;
 
 /// A random password for the first admin when none is configured.
 pub fn generate_password() -> String {
@@ -125,7 +116,7 @@ pub fn generate_password() -> String {
     base64::engine::general_purpose::URL_SAFE_NO_PAD.encode(bytes)
 }
 
-fn bearer(parts: &Parts) -> Option<&str> {
+pub(crate) fn bearer(parts: &Parts) -> Option<&str> {
     let value = parts.headers.get(header::AUTHORIZATION)?.to_str().ok()?;
     let (scheme, token) = value.split_once(' ')?;
     scheme.eq_ignore_ascii_case("bearer").then(|| token.trim())
@@ -142,47 +133,6 @@ pub fn session_cookie(parts: &Parts) -> Option<&str> {
         .filter_map(|kv| kv.trim().split_once('='))
         .find(|(k, _)| *k == SESSION_COOKIE)
         .map(|(_, v)| v)
-}
-
-impl FromRequestParts<AppState> for Principal {
-    type Rejection = ApiError;
-
-    async fn from_request_parts(
-        parts: &mut Parts,
-        state: &AppState,
-    ) -> Result<Self, Self::Rejection> {
-        if let Some(token) = bearer(parts) {
-            let user = db::users::find_by_token(&state.db, &secret_hash(token))
-                .await?
-                .ok_or_else(ApiError::unauthenticated)?;
-            return Ok(Principal {
-                user_id: user.id,
-                username: user.username,
-                role: user.role,
-                credential: Credential::Token,
-            });
-        }
-        if let Some(cookie) = session_cookie(parts) {
-            let user = db::users::find_by_session(&state.db, &secret_hash(cookie))
-                .await?
-                .ok_or_else(ApiError::unauthenticated)?;
-            let safe = matches!(parts.method, Method::GET | Method::HEAD | Method::OPTIONS);
-            let csrf_ok =
-                parts.headers.get(CSRF_HEADER).and_then(|v| v.to_str().ok()) == Some(CSRF_VALUE);
-            if !safe && !csrf_ok {
-                return Err(ApiError::forbidden(format!(
-                    "cookie-authenticated requests that change data must send the header {CSRF_HEADER}: {CSRF_VALUE}"
-                )));
-            }
-            return Ok(Principal {
-                user_id: user.id,
-                username: user.username,
-                role: user.role,
-                credential: Credential::Cookie,
-            });
-        }
-        Err(ApiError::unauthenticated())
-    }
 }
 
 /// Limits failed sign-ins per username: after [`LoginLimiter::MAX_FAILURES`] failures

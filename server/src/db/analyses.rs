@@ -44,7 +44,7 @@ impl AnalysisKey<'_> {
     /// The unique cache key: kind, parameters, input hash, version and
     /// [`METHOD_REVISION`].
     pub fn cache_key(&self) -> String {
-        crate::auth::secret_hash(&format!(
+        crate::store::digest::sha256_hex(&format!(
             "{}|{}|{}|{}|r{METHOD_REVISION}",
             self.kind, self.parameters, self.input_hash, self.software_version
         ))

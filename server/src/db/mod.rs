@@ -10,6 +10,7 @@ pub mod analyses;
 pub mod audit;
 pub mod ingest_writer;
 pub mod meter_logs;
+pub mod notify;
 pub mod samples;
 pub mod sensors;
 pub mod sessions;

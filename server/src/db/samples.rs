@@ -283,7 +283,7 @@ pub async fn chunk_prefixes(
 
 /// Stores an ingest batch and its chunks in one transaction. Returns false, storing
 /// nothing, when the batch was already committed (a resent duplicate). On PostgreSQL
-/// the same transaction notifies the other replicas ([`crate::live::BatchNotice`]
+/// the same transaction notifies the other replicas ([`super::notify::BatchNotice`]
 /// from `origin`), so the notice is delivered exactly when the batch commits.
 pub async fn append_batch(
     db: &Db,
@@ -309,11 +309,11 @@ pub async fn append_batch(
         if inserted == 1 {
             let first_chunk = insert_chunks!(tx, stream_id, chunks);
             if notify {
-                let notice = crate::live::BatchNotice {
+                let notice = super::notify::BatchNotice {
                     origin, stream_id, seq, first_chunk, chunks: chunks.len() as i64,
                 };
                 sqlx::query("select pg_notify($1, $2)")
-                    .bind(crate::live::NOTIFY_CHANNEL)
+                    .bind(super::notify::NOTIFY_CHANNEL)
                     .bind(serde_json::to_string(&notice).unwrap_or_default())
                     .execute(&mut *tx)
                     .await?;

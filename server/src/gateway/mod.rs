@@ -23,7 +23,30 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use anyhow::{Context, bail};
 use serde::{Deserialize, Serialize};
 
-use crate::cli::GatewayArgs;
+/// Options of `vibrolab gateway`.
+#[derive(Debug, clap::Args)]
+pub struct GatewayArgs {
+    /// The server, `http://host:port`.
+    #[arg(long, env = "VIBROLAB_SERVER")]
+    pub server: String,
+    /// An API token (researcher member of the session's study, or admin).
+    #[arg(long, env = "VIBROLAB_TOKEN", hide_env_values = true)]
+    pub token: String,
+    /// The session the streams belong to.
+    #[arg(long)]
+    pub session: i64,
+    /// A serial port and the placement it measures, `PATH=PLACEMENT[:LABEL][@BAUD]`
+    /// (baud 115200 by default; a label tells co-located sensors apart, e.g.
+    /// `/dev/ttyACM1=elbow:reference`); repeat for several sensors.
+    #[arg(long, required = true)]
+    pub port: Vec<PortSpec>,
+    /// Directory of the on-disk spool (batches wait here until acknowledged).
+    #[arg(long, env = "VIBROLAB_SPOOL", default_value = "vibrolab-spool")]
+    pub spool: PathBuf,
+    /// Nominal sample rate (Hz) of a stream the gateway creates.
+    #[arg(long, default_value_t = 400.0)]
+    pub rate: f64,
+}
 
 /// The session's clock: seconds since the session's `started_at` (else its
 /// `created_at`), from the host's wall clock. Shared by every port of a
@@ -111,7 +134,7 @@ impl std::str::FromStr for PortSpec {
         if rest.contains(':') && label.is_empty() {
             return Err(format!("no label after ':' in {s:?}"));
         }
-        let label = crate::http::streams::stream_label(label).map_err(|_| {
+        let label = crate::domain::stream_label(label).map_err(|_| {
             format!("label {label:?} in {s:?}: use at most 32 letters, digits, '_' or '-'")
         })?;
         let spool_name = match label.as_str() {

@@ -168,7 +168,7 @@ impl Spool {
             if checksum(payload) != sum {
                 break;
             }
-            let Ok(frame) = BatchFrame::decode(payload) else {
+            let Ok(frame) = BatchFrame::decode_layout(payload) else {
                 break;
             };
             if self.entries.back().is_some_and(|e| frame.seq <= e.seq) {

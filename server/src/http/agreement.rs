@@ -17,7 +17,6 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 use super::analyses::axis_index;
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppQuery;
 use super::sessions::authorized_session;
 use super::streams::session_stream;
@@ -26,6 +25,7 @@ use crate::auth::Principal;
 use crate::auth::access::Need;
 use crate::db;
 use crate::domain::Calibration;
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::state::AppState;
 
 /// Routes of this module.

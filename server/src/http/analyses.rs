@@ -13,7 +13,6 @@ use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
 use super::sessions::authorized_session;
 use super::streams::authorized_stream;
@@ -24,6 +23,7 @@ use crate::analyses::{self, ExposureChoices};
 use crate::auth::Principal;
 use crate::auth::access::Need;
 use crate::db::streams::Stream;
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::state::AppState;
 
 /// Routes of this module.
@@ -174,7 +174,7 @@ pub struct StreamProgress {
     /// The stream.
     pub stream_id: i64,
     /// Each analysis computing, oldest first (empty when none is).
-    pub running: Vec<crate::analyses::progress::Progress>,
+    pub running: Vec<crate::progress::Progress>,
 }
 
 /// How far the analyses of a stream being computed are (an exposure, spectrum or

@@ -9,13 +9,13 @@ use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppJson;
 use crate::auth::{self, Principal, SESSION_COOKIE, SESSION_HOURS};
 use crate::db::{
     self,
     users::{Token, User},
 };
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::state::AppState;
 
 /// Routes of this module.

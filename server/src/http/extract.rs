@@ -3,11 +3,14 @@
 
 use axum::body::Bytes;
 use axum::extract::{FromRequest, FromRequestParts, Request};
-use axum::http::header;
 use axum::http::request::Parts;
+use axum::http::{Method, header};
 use serde::de::DeserializeOwned;
 
-use super::error::ApiError;
+use crate::auth::{self, CSRF_HEADER, CSRF_VALUE, Credential, Principal};
+use crate::db;
+use crate::error::ApiError;
+use crate::state::AppState;
 
 /// A JSON body: wrong content type → 415, malformed JSON → 400, a field of the
 /// wrong type, missing or unknown → 422 naming it, too large → 413.
@@ -105,5 +108,48 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequestParts<S> for AppQuery<T> {
                     .unwrap_or(path);
                 ApiError::validation(field, format!("query: {message}"))
             })
+    }
+}
+
+/// The signed-in user of a request: a bearer token, or the session cookie (whose
+/// writes must carry the CSRF header); 401 without either.
+impl FromRequestParts<AppState> for Principal {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
+        if let Some(token) = auth::bearer(parts) {
+            let user = db::users::find_by_token(&state.db, &auth::secret_hash(token))
+                .await?
+                .ok_or_else(ApiError::unauthenticated)?;
+            return Ok(Principal {
+                user_id: user.id,
+                username: user.username,
+                role: user.role,
+                credential: Credential::Token,
+            });
+        }
+        if let Some(cookie) = auth::session_cookie(parts) {
+            let user = db::users::find_by_session(&state.db, &auth::secret_hash(cookie))
+                .await?
+                .ok_or_else(ApiError::unauthenticated)?;
+            let safe = matches!(parts.method, Method::GET | Method::HEAD | Method::OPTIONS);
+            let csrf_ok =
+                parts.headers.get(CSRF_HEADER).and_then(|v| v.to_str().ok()) == Some(CSRF_VALUE);
+            if !safe && !csrf_ok {
+                return Err(ApiError::forbidden(format!(
+                    "cookie-authenticated requests that change data must send the header {CSRF_HEADER}: {CSRF_VALUE}"
+                )));
+            }
+            return Ok(Principal {
+                user_id: user.id,
+                username: user.username,
+                role: user.role,
+                credential: Credential::Cookie,
+            });
+        }
+        Err(ApiError::unauthenticated())
     }
 }

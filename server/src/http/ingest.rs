@@ -10,11 +10,11 @@ use axum::extract::{Path, State};
 use axum::response::Response;
 use serde::Deserialize;
 
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppQuery;
 use super::streams::authorized_stream;
 use crate::auth::Principal;
 use crate::auth::access::Need;
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::ingest::parse::{FormatChoice, ParseOptions, Parser};
 use crate::ingest::protocol::{
     BatchFrame, IngestErrorCode, MAX_BATCH_SAMPLES, MAX_FRAME_BYTES, RejectedLine, ServerMessage,

@@ -8,10 +8,10 @@ use tokio::sync::broadcast::error::RecvError;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::error::{ApiResult, Problem};
 use super::streams::authorized_stream;
 use crate::auth::Principal;
 use crate::auth::access::Need;
+use crate::error::{ApiResult, Problem};
 use crate::state::AppState;
 
 /// Routes of this module.

@@ -19,7 +19,6 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 use super::analyses::axis_index;
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppQuery;
 use super::sessions::authorized_session;
 use super::streams::{authorized_stream, session_stream};
@@ -28,6 +27,7 @@ use crate::auth::Principal;
 use crate::auth::access::Need;
 use crate::db;
 use crate::db::streams::{Stream, StreamKind};
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::ingest::meter_log::{MeterLog, read_meter_log};
 use crate::state::AppState;
 

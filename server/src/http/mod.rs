@@ -4,7 +4,6 @@
 pub mod agreement;
 pub mod analyses;
 pub mod auth;
-pub mod error;
 pub mod extract;
 pub mod health;
 pub mod ingest;
@@ -39,8 +38,8 @@ use utoipa_swagger_ui::SwaggerUi;
 
 use crate::db::Page;
 use crate::state::AppState;
+use crate::error::ApiError;
 use crate::telemetry::Metrics;
-use error::ApiError;
 
 /// A page of a list.
 #[derive(Debug, Serialize, ToSchema)]

@@ -10,10 +10,10 @@ use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppJson;
 use crate::analyses::service::StreamSamples;
 use crate::auth::Principal;
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::state::AppState;
 
 /// The kind under which model comparisons are stored with their session.
@@ -188,7 +188,9 @@ pub struct CompareRequest {
     /// With `input_stream_id`: the model's transmissibility (template base excitation) is
     /// overlaid on the measured H1 from that stream to `stream_id`, with coherence.
     pub input_stream_id: Option<i64>,
-    /// The model DOF observed for the transmissibility overlay (default the last).
+    /// The transmissibility output observed for the overlay: a DOF of a base-coupled
+    /// template (default the last), a point of the knee's moving ground (default 0,
+    /// `knee_m`), as `GET /models/templates` lists them.
     pub output_dof: Option<usize>,
     /// `true`: keep this comparison as the session's for its report ("Model and
     /// measurement"); default false, a look that changes no report.

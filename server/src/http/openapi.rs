@@ -5,7 +5,7 @@
 //! credentials, 422 for an invalid query parameter or field, 413 and 415 for a
 //! request body too large or of a type not accepted.
 //!
-//! [`ApiError`]: super::error::ApiError
+//! [`ApiError`]: crate::error::ApiError
 
 use serde_json::{Value, json};
 

@@ -15,7 +15,6 @@ use utoipa_axum::routes;
 use vibrolab_reports::ReportDocument;
 
 use super::analyses::{self as stored, DailyTask};
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
 use super::models::MODEL_COMPARISON;
 use super::sessions::authorized_session;
@@ -25,6 +24,7 @@ use crate::analyses::service::{self, StreamSamples};
 use crate::auth::Principal;
 use crate::auth::access::Need;
 use crate::db::{self, streams::Stream};
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::report::{self, StreamInputs, TaskInput};
 use crate::state::AppState;
 

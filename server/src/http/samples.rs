@@ -13,11 +13,11 @@ use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppQuery;
 use super::streams::authorized_stream;
 use crate::auth::Principal;
 use crate::auth::access::Need;
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::ingest::parse::{
     FormatChoice, ParseOptions, ParsedCapture, Parser, PrintedUnit, SensorScale, WarningCode,
 };
@@ -536,9 +536,7 @@ async fn store_spool(
     // The raw values are stored; the sensor's calibration is recorded with the stream.
     crate::db::streams::freeze_calibration(&state.db, id).await?;
     let parsed_s = started.elapsed().as_secs_f64();
-    let stored = samples::append_spooled(&state.db, id, &mut spool)
-        .await
-        .map_err(sample_error)?;
+    let stored = samples::append_spooled(&state.db, id, &mut spool).await?;
     tracing::info!(
         stream = id,
         samples = stored,
@@ -664,8 +662,7 @@ async fn upload_recording(
             spool.finish()?;
             Ok(spool)
         })
-        .await?
-        .map_err(sample_error)?;
+        .await??;
     store_spool(state, principal, stream.id, spool, started).await?;
     // The stream held no samples (checked by the upload) and now holds the file's: it
     // measures what the file holds. Recorded once the samples are, so a failed upload
@@ -673,15 +670,6 @@ async fn upload_recording(
     crate::db::streams::set_axes(&state.db, stream.id, measured).await?;
     summary.stored = true;
     Ok(summary)
-}
-
-/// Maps storage errors to API errors.
-pub fn sample_error(e: SampleError) -> ApiError {
-    match e {
-        SampleError::Codec(c) => ApiError::validation("samples", c.to_string()),
-        SampleError::Db(d) => d.into(),
-        SampleError::Spool(e) => ApiError::internal(e),
-    }
 }
 
 /// Download format.
@@ -771,8 +759,7 @@ async fn download_samples(
         samples::read_raw(&state.db, id, q.from_s, q.to_s).await
     } else {
         samples::read(&state.db, id, q.from_s, q.to_s).await
-    }
-    .map_err(sample_error)?;
+    }?;
     let format = q.format.unwrap_or_default();
     let max_points = q.max_points;
     let response = state

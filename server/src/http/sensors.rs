@@ -8,13 +8,13 @@ use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
 use super::{Paged, text_field};
 use crate::auth::{Principal, access};
 use crate::calibration::TumbleFit;
 use crate::db::{self, Page, sensors::Sensor};
 use crate::domain::Calibration;
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::ingest::parse::{FormatChoice, ParseOptions, Parser, PrintedUnit, SensorScale};
 use crate::state::AppState;
 
@@ -401,7 +401,7 @@ async fn read_capture(
         state.config.body_timeout,
     )
     .await?;
-    state.run_cpu(move || parser.finish()).await
+    Ok(state.run_cpu(move || parser.finish()).await?)
 }
 
 /// Stores `calibration` on `sensor` and records it in the audit log as `detail`.

@@ -9,7 +9,6 @@ use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
 use super::streams::StreamInput;
 use super::{Paged, text_field};
@@ -20,6 +19,7 @@ use crate::db::{
     sessions::{Session, SessionFields, SessionFilter},
     streams::Stream,
 };
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::state::AppState;
 
 /// Routes of this module.

@@ -8,7 +8,6 @@ use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::AppJson;
 use super::text_field;
 use crate::auth::Principal;
@@ -18,6 +17,7 @@ use crate::db::{
     streams::{Stream, StreamFields, StreamKind},
 };
 use crate::domain::Calibration;
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::state::AppState;
 
 /// Routes of this module.
@@ -121,7 +121,7 @@ impl StreamInput {
             f.placement = placement.name.to_string();
         }
         if let Some(label) = self.label {
-            f.label = stream_label(label.as_deref().unwrap_or_default())?;
+            f.label = crate::domain::stream_label(label.as_deref().unwrap_or_default())?;
         }
         if let Some(id) = self.sensor_id {
             if db::sensors::get(&state.db, id).await?.is_none() {
@@ -149,26 +149,6 @@ impl StreamInput {
         }
         Ok(f)
     }
-}
-
-/// A stream's label, checked: `""` (none) or up to 32 ASCII letters, digits, `-`, `_`
-/// (so that the gateway can name a spool directory after it).
-///
-/// # Errors
-/// 422 naming `label`.
-pub fn stream_label(label: &str) -> Result<String, ApiError> {
-    let label = label.trim();
-    if label.len() > 32
-        || !label
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_'))
-    {
-        return Err(ApiError::validation(
-            "label",
-            "must be at most 32 ASCII letters, digits, '-' or '_'",
-        ));
-    }
-    Ok(label.to_string())
 }
 
 /// Stream `stream_id` of session `session_id`, the caller having been let into the

@@ -8,9 +8,9 @@ use utoipa::ToSchema;
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
 use super::{Paged, text_field};
+use crate::error::{ApiError, ApiResult, Problem};
 use analysis::exposure::UncertaintyBudget;
 
 use crate::auth::Principal;

@@ -8,7 +8,6 @@ use utoipa::{IntoParams, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
 use super::{Paged, text_field};
 use crate::auth::Principal;
@@ -20,6 +19,7 @@ use crate::db::{
     subjects::{Subject, SubjectFields},
 };
 use crate::domain::{Anthropometry, Consent, Handedness, Sex};
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::state::AppState;
 
 /// Routes of this module.

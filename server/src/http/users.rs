@@ -9,11 +9,11 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 use super::Paged;
-use super::error::{ApiError, ApiResult, Problem};
 use super::extract::{AppJson, AppQuery};
 use crate::auth::{self, Principal, access};
 use crate::db::{self, Page, users::User};
 use crate::domain::Role;
+use crate::error::{ApiError, ApiResult, Problem};
 use crate::state::AppState;
 
 /// Routes of this module.

@@ -55,13 +55,36 @@ impl BatchFrame {
         out
     }
 
-    /// Reads a frame, checking what the server stores from it: the header, a `seq`
-    /// that fits a database integer, finite times, a positive period and quantum,
-    /// at most [`MAX_BATCH_SAMPLES`] samples and exactly their bytes.
+    /// Reads a frame, checking what the server stores from it: its layout
+    /// ([`Self::decode_layout`]), a `seq` that fits a database integer, finite
+    /// times and a positive period and quantum.
     ///
     /// # Errors
     /// What is wrong, in the words the server sends back (`malformed_batch`).
     pub fn decode(bytes: &[u8]) -> Result<Self, String> {
+        let frame = Self::decode_layout(bytes)?;
+        if i64::try_from(frame.seq).is_err() {
+            return Err("seq is out of range".into());
+        }
+        if !frame.t0_s.is_finite() {
+            return Err("t0_s must be finite".into());
+        }
+        if !(frame.dt_s.is_finite() && frame.dt_s > 0.0) {
+            return Err("dt_s must be a positive number of seconds".into());
+        }
+        if !(frame.quantum_m_s2.is_finite() && frame.quantum_m_s2 > 0.0) {
+            return Err("quantum_m_s2 must be positive".into());
+        }
+        Ok(frame)
+    }
+
+    /// Reads a frame's layout only: the header and magic, at most
+    /// [`MAX_BATCH_SAMPLES`] samples and exactly their bytes (the gateway's spool
+    /// reads its records back so, keeping what it wrote whatever the values).
+    ///
+    /// # Errors
+    /// What is wrong with the layout.
+    pub fn decode_layout(bytes: &[u8]) -> Result<Self, String> {
         if bytes.len() < HEADER_LEN {
             return Err(format!(
                 "a binary batch has a {HEADER_LEN}-byte header; got {} bytes",
@@ -85,18 +108,6 @@ impl BatchFrame {
         let mut n = [0u8; 4];
         n.copy_from_slice(&bytes[36..40]);
         let n = u32::from_le_bytes(n) as usize;
-        if i64::try_from(seq).is_err() {
-            return Err("seq is out of range".into());
-        }
-        if !t0_s.is_finite() {
-            return Err("t0_s must be finite".into());
-        }
-        if !(dt_s.is_finite() && dt_s > 0.0) {
-            return Err("dt_s must be a positive number of seconds".into());
-        }
-        if !(quantum_m_s2.is_finite() && quantum_m_s2 > 0.0) {
-            return Err("quantum_m_s2 must be positive".into());
-        }
         if n > MAX_BATCH_SAMPLES {
             return Err(format!(
                 "at most {MAX_BATCH_SAMPLES} samples per batch, got {n}"
@@ -268,6 +279,9 @@ pub enum IngestErrorCode {
     StorageFull,
     /// Nothing was received for the server's idle timeout; it closes.
     IdleTimeout,
+    /// A code this build does not know (a newer server): its message still tells.
+    #[serde(other)]
+    Other,
 }
 
 impl IngestErrorCode {
@@ -290,6 +304,7 @@ impl IngestErrorCode {
             Self::Unavailable => "unavailable",
             Self::StorageFull => "storage_full",
             Self::IdleTimeout => "idle_timeout",
+            Self::Other => "other",
         }
     }
 }
@@ -325,6 +340,9 @@ mod tests {
             bad[at..at + 8].copy_from_slice(&value.to_le_bytes());
             assert!(BatchFrame::decode(&bad).unwrap_err().contains(says));
         }
+        let mut zero = bytes.clone();
+        zero[28..36].copy_from_slice(&0.0f64.to_le_bytes());
+        assert_eq!(BatchFrame::decode_layout(&zero).unwrap().quantum_m_s2, 0.0);
         let mut far = bytes;
         far[4..12].copy_from_slice(&u64::MAX.to_le_bytes());
         assert!(BatchFrame::decode(&far).unwrap_err().contains("seq"));
@@ -379,6 +397,17 @@ mod tests {
                 message
             );
         }
+        // A code a newer server may send is still an error whose message is read.
+        let newer: ServerMessage =
+            serde_json::from_str(r#"{"type": "error", "code": "quota_exceeded", "message": "m"}"#)
+                .unwrap();
+        assert!(matches!(
+            newer,
+            ServerMessage::Error {
+                code: IngestErrorCode::Other,
+                ..
+            }
+        ));
         for code in IngestErrorCode::ALL {
             assert!(
                 doc.contains(&format!("- `{}` —", code.as_str())),
@@ -390,7 +419,23 @@ mod tests {
                 serde_json::json!(code.as_str())
             );
         }
-        assert!(doc.contains(&format!("| 0 | 4 | magic `{}` |", "VLB1")));
-        assert!(doc.contains("≤ 65 536") && MAX_BATCH_SAMPLES == 65_536);
+        let magic = String::from_utf8_lossy(&MAGIC);
+        assert!(
+            doc.contains(&format!("| 0 | 4 | magic `{magic}` |")),
+            "magic"
+        );
+        assert!(
+            doc.contains(&format!("| {HEADER_LEN} | {SAMPLE_LEN}·n |")),
+            "header"
+        );
+        let grouped = format!(
+            "{} {:03}",
+            MAX_BATCH_SAMPLES / 1000,
+            MAX_BATCH_SAMPLES % 1000
+        );
+        assert!(
+            doc.contains(&format!("≤ {grouped})")),
+            "the batch limit {grouped}"
+        );
     }
 }

@@ -15,7 +15,7 @@
 use tokio::task::JoinHandle;
 
 use super::parse::{ParsedCapture, Parser, WarningCode};
-use crate::http::error::{ApiError, ApiResult};
+use crate::error::{ApiError, ApiResult};
 use crate::samples::{ChunkSpool, SAMPLES_PER_CHUNK, SampleError};
 use crate::state::AppState;
 use crate::store::SampleBlock;
@@ -155,6 +155,7 @@ impl CaptureUpload {
                     }
                 })
                 .await
+                .map_err(ApiError::from)
         }));
         Ok(())
     }
@@ -173,6 +174,7 @@ impl CaptureUpload {
                     kept
                 })
                 .await
+                .map_err(ApiError::from)
         }));
         Ok(())
     }
@@ -192,7 +194,7 @@ impl CaptureUpload {
         self.state
             .run_cpu(move || kept.finish(parser))
             .await?
-            .map_err(crate::http::samples::sample_error)
+            .map_err(ApiError::from)
     }
 }
 

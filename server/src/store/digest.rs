@@ -13,6 +13,14 @@
 
 use sha2::{Digest, Sha256};
 
+/// SHA-256 of a text, hex: what is stored instead of a secret (secrets are 256-bit
+/// random, so a fast hash is enough: no dictionary to attack), and the short name
+/// of an analysis's key.
+pub fn sha256_hex(text: &str) -> String {
+    let digest = Sha256::digest(text.as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// The digest of a stream's first `chunks` chunks.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ContentDigest {

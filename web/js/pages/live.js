@@ -3,7 +3,7 @@
 import { api } from '../api.js';
 import { page, esc, num } from '../ui.js';
 import { chart } from '../chart.js';
-import { onLeave } from '../app.js';
+import { onLeave } from '../context.js';
 
 const WINDOW_S = 10;
 

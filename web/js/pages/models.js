@@ -74,6 +74,13 @@ export async function view() {
   params.addEventListener('change', (e) => {
     if (e.target.dataset.list) renderFitParams();
   });
+  /** The form's value of a fittable parameter (`name`, or `name[i]` of a list). */
+  const parameterValue = (name) => {
+    const [, base, index] = name.match(/^([a-z0-9_]+)(?:\[(\d+)\])?$/) ?? [];
+    const el = params.querySelector(`[name="${base}"]`);
+    if (!el) return NaN;
+    return index === undefined ? Number(el.value) : Number(el.value.split(/[,\s]+/).filter(Boolean)[Number(index)]);
+  };
   /** The transmissibility output a body sensor observes: the schema's (the knee's
    * knee point, a base-coupled template's last DOF), or a chain's last mass. */
   const outputDof = () => {
@@ -204,6 +211,9 @@ export async function view() {
       if (!f.get('input') || !f.get('output') || f.get('input') === f.get('output')) throw new Error('Choose two different streams of one session to fit to their transmissibility.');
       const names = [...main.querySelectorAll('[name=fit]:checked')].map((c) => c.value);
       if (!names.length) throw new Error('Tick at least one parameter to fit.');
+      // The fit works on each parameter's logarithm: it cannot start from 0.
+      const atZero = names.filter((n) => !(parameterValue(n) > 0));
+      if (atZero.length) throw new Error(`${atZero.join(', ')} start${atZero.length === 1 ? 's' : ''} at 0: set a start value above 0 to fit ${atZero.length === 1 ? 'it' : 'them'} (the fit works on the logarithm of each parameter).`);
       if (!hasBase()) throw new Error(`The ${current().template} template has no base coupling nor moving ground, so it gives no transmissibility to fit (its inputs are forces: ${current().excitations.join(', ') || 'a force on a DOF'}); choose sdof, chain or knee_double_pendulum.`);
       const t = await api('GET', `/sessions/${f.get('session')}/transmissibility?input=${f.get('input')}&output=${f.get('output')}&axis=${f.get('axis')}`);
       const keep = t.frequency_hz.map((fr, i) => fr > 0 && t.magnitude[i] > 0);
@@ -298,7 +308,8 @@ function drawPendulum(ctx, canvas, drawing, parameters, angles) {
   ctx.stroke();
   for (let s = 0; s < 2; s += 1) {
     const rest = ((inverted ? -1 : 1) * drawing.rest_angles_deg[s] * Math.PI) / 180;
-    const a = rest + angles[drawing.dofs[s]];
+    // Each coordinate's sense: the elbow's two angles turn opposite ways.
+    const a = rest + drawing.senses[s] * angles[drawing.dofs[s]];
     const [nx, ny] = [x + scale * lengths[s] * Math.cos(a), y - scale * lengths[s] * Math.sin(a)];
     ctx.strokeStyle = s === 0 ? '#1f6feb' : '#d1242f';
     ctx.lineWidth = 8;

@@ -24,7 +24,7 @@ export async function view(id) {
       <button type="button" class="secondary danger" id="delete-session">Delete session</button>
       <span id="report-status" class="hint" aria-live="polite"></span>
       <label>Exposure <select id="kind"><option value="">by placement (a handle hand-arm; a seat, floor or deck whole-body)</option><option value="hand-arm">hand-arm (ISO 5349)</option><option value="whole-body">whole-body (ISO 2631)</option></select></label>
-      <label>Daily duration (h) <input id="exposure-hours" type="number" min="0.01" max="24" step="0.25" value="8" class="short"></label>
+      <label>Daily duration (h) <input id="exposure-hours" type="number" min="0.01" max="24" step="any" value="8" class="short"></label>
       <label>MTVV <select id="running-rms"><option value="linear">linear 1 s window</option><option value="exponential">exponential τ = 1 s ("slow")</option></select></label>
     </div>
     ${streams.length === 0 ? `<p>No streams yet: <a href="#/sessions/${id}/upload">upload a capture</a> or stream one live.</p>` : ''}

@@ -54,14 +54,16 @@ async function exposureColumns(main, sessions) {
       const streams = (await api('GET', `/sessions/${s.id}/streams`)).filter((st) => st.sample_count > 0 && st.kind !== 'logged_values');
       const docs = (await Promise.all(streams.map((st) => api('GET', `/streams/${st.id}/exposure`).catch(() => null))))
         .filter((d) => d && !d.warnings?.some((w) => w.code === 'body_placement'));
-      const top = docs.reduce((best, d) => (!best || d.daily.a8_m_s2 > best.daily.a8_m_s2 ? d : best), null);
+      // The highest against its own action value (hand-arm and whole-body limits differ):
+      // exposure points, 100 at the action value for both.
+      const top = docs.reduce((best, d) => (!best || d.daily.points > best.daily.points ? d : best), null);
       if (!top) {
         a8.innerHTML = '<span class="hint">–</span>';
         a8.title = streams.length ? 'only body placements: no exposure' : 'no samples yet';
         return;
       }
       const [cls, label] = STATUS[top.daily.status] ?? ['', top.daily.status];
-      a8.textContent = `${num(top.daily.a8_m_s2)} m/s²`;
+      a8.textContent = `${num(top.daily.a8_m_s2)} m/s² (${top.kind})`;
       a8.title = `${top.kind}, 8 h`;
       status.innerHTML = `<span class="badge ${cls}">${esc(label)}</span>`;
     } catch {

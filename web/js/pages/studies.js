@@ -1,7 +1,7 @@
 // Studies and their members.
 import { api, all } from '../api.js';
 import { page, esc, date, onSubmit, showError, options } from '../ui.js';
-import { currentUser } from '../app.js';
+import { currentUser } from '../context.js';
 
 export async function list() {
   const studies = await all('/studies');

@@ -2,7 +2,7 @@
 // admin also lists the accounts, creates them, changes a role and removes one.
 import { api, all } from '../api.js';
 import { page, esc, date, onSubmit, showError, showOk } from '../ui.js';
-import { currentUser } from '../app.js';
+import { currentUser } from '../context.js';
 
 const ROLES = ['admin', 'researcher', 'student'];
 

@@ -240,6 +240,18 @@ impl FieldSeparator {
     }
 }
 
+impl From<Samples> for crate::store::SampleBlock {
+    /// The parsed samples as a block, moving the columns (the line numbers are dropped).
+    fn from(s: Samples) -> Self {
+        crate::store::SampleBlock {
+            t_s: s.t_s,
+            x_m_s2: s.x_m_s2,
+            y_m_s2: s.y_m_s2,
+            z_m_s2: s.z_m_s2,
+        }
+    }
+}
+
 /// Why a line is not a sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]

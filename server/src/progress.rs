@@ -1,6 +1,6 @@
 //! How far the analyses being computed are: every stored analysis that reads a
 //! stream's chunks registers here while it runs and counts the samples its passes
-//! over the values have read ([`super::stored::StoredStream::with_progress`]);
+//! over the values have read ([`crate::analyses::stored::StoredStream::with_progress`]);
 //! `GET /streams/{id}/progress` lists them, and the UI shows a computing card's
 //! percentage from it. An hour at 1 kHz is computed in a fraction of a second; an
 //! 8-hour shift at 3.2 kHz takes several, which is when it matters.
