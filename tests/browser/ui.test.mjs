@@ -745,6 +745,27 @@ await step('PDF report download', async () => {
   console.log(`     report ${file}`);
 });
 
+await step("study comparison: the demo study's sessions side by side, grouped, charted, as CSV", async () => {
+  const demoStudy = (await api('GET', '/studies')).items.find((s) => /Thesis demo/.test(s.name));
+  await go(`#/studies/${demoStudy.id}`);
+  await page.getByRole('link', { name: 'Comparison' }).click();
+  await page.waitForFunction(() => /streams? in \d+ groups?/.test(document.getElementById('comparison-status')?.textContent ?? ''));
+  await page.locator('.chart.groups canvas').waitFor();
+  // Where exposure is measured, by activity, condition and placement: the drill's
+  // handle empty is every subject's.
+  const row = page.locator('table.groups tbody tr', { hasText: 'empty_elbow_90' }).filter({ hasText: 'handle' }).first();
+  const cells = await row.locator('td').allTextContents();
+  assert(cells[0] === 'drill' && cells[3] === '4' && cells[4] === '4', `handle, empty: 4 rows of 4 subjects: ${cells}`);
+  // Grouped by subject instead.
+  await page.getByLabel('subject code').check();
+  for (const c of ['activity', 'condition', 'placement']) await page.getByLabel(c, { exact: true }).uncheck();
+  await page.getByRole('button', { name: 'Compare' }).click();
+  await page.waitForFunction(() => /in 4 groups/.test(document.getElementById('comparison-status').textContent));
+  const csv = await page.locator('#comparison-csv').getAttribute('href');
+  assert(/format=csv/.test(csv) && /group_by=subject_code/.test(csv), `CSV link: ${csv}`);
+  await screenshot('study-comparison');
+});
+
 await step("the demo's scooter session (a standing rider's deck) opens as whole-body, and its PDF says so", async () => {
   const scooter = (await api('GET', '/sessions?limit=200')).items.find((s) => s.condition === 'pavers');
   await go(`#/sessions/${scooter.id}`);
@@ -775,7 +796,8 @@ await step('tablet viewport: the session view reflows without horizontal scrolli
 await step('phone viewport (390 px): no page scrolls sideways; the navigation folds behind a menu button', async () => {
   await page.setViewportSize({ width: 390, height: 844 });
   const wide = [];
-  for (const route of ['#/sessions', `#/sessions/${sessionId}`, `#/sessions/${sessionId}/upload`, '#/studies', '#/subjects', '#/sensors', '#/models', '#/daily', '#/tokens']) {
+  const comparisonOf = (await api('GET', '/studies')).items.find((s) => /Thesis demo/.test(s.name)).id;
+  for (const route of ['#/sessions', `#/sessions/${sessionId}`, `#/sessions/${sessionId}/upload`, '#/studies', `#/studies/${comparisonOf}/comparison`, '#/subjects', '#/sensors', '#/models', '#/daily', '#/tokens']) {
     await go(route);
     await page.waitForTimeout(300);
     const overflow = await page.evaluate(() => {

@@ -7,6 +7,7 @@ import { leavePage, setCurrentUser } from './context.js';
 const routes = [
   [/^#\/studies$/, () => import('./pages/studies.js').then((m) => m.list())],
   [/^#\/studies\/(\d+)$/, (id) => import('./pages/studies.js').then((m) => m.detail(id))],
+  [/^#\/studies\/(\d+)\/comparison$/, (id) => import('./pages/comparison.js').then((m) => m.view(id))],
   [/^#\/subjects$/, () => import('./pages/subjects.js').then((m) => m.list())],
   [/^#\/subjects\/new$/, () => import('./pages/subjects.js').then((m) => m.edit(null))],
   [/^#\/subjects\/(\d+)$/, (id) => import('./pages/subjects.js').then((m) => m.edit(id))],
@@ -62,6 +63,7 @@ async function route() {
   let me;
   try {
     me = await api('GET', '/me');
+    setCurrentUser(me);
   } catch (err) {
     setCurrentUser(me);
     if (err.status === 401) return signIn();

@@ -4,6 +4,7 @@
 pub mod agreement;
 pub mod analyses;
 pub mod auth;
+pub mod comparison;
 pub mod extract;
 pub mod health;
 pub mod ingest;
@@ -37,8 +38,8 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_swagger_ui::SwaggerUi;
 
 use crate::db::Page;
-use crate::state::AppState;
 use crate::error::ApiError;
+use crate::state::AppState;
 use crate::telemetry::Metrics;
 
 /// A page of a list.
@@ -150,6 +151,7 @@ pub fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
         .merge(auth::router())
         .merge(users::router())
         .merge(studies::router())
+        .merge(comparison::router())
         .merge(subjects::router())
         .merge(sensors::router())
         .merge(sessions::router())

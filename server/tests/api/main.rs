@@ -6,6 +6,7 @@ mod access;
 mod agreement;
 mod analyses;
 mod calibration;
+mod comparison;
 mod crud;
 mod exporters;
 mod helpers;

@@ -35,7 +35,7 @@ export async function detail(id) {
   const main = page(
     `Study: ${study.name}`,
     `<p>${esc(study.description)}</p>
-    <p><a href="#/subjects?study=${study.id}">Subjects</a> · <a href="#/sessions?study_id=${study.id}">Sessions</a></p>
+    <p><a href="#/subjects?study=${study.id}">Subjects</a> · <a href="#/sessions?study_id=${study.id}">Sessions</a> · <a href="#/studies/${study.id}/comparison">Comparison</a></p>
     <h3>Measurement uncertainty budget</h3>
     <p class="hint">ISO 5349-2:2001 clause 7: each source's relative standard uncertainty, on the magnitude (sensitivity 1 in A(8)) or the exposure time (sensitivity ½). With a budget, every A(8) of the study is shown and reported as A(8) ± U.</p>
     <form id="budget" class="panel" aria-label="Uncertainty budget">
