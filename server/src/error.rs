@@ -8,11 +8,89 @@ use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 use utoipa::ToSchema;
 
+/// The stable machine-readable code of every error answer (the problem body's
+/// `code`), listed in the OpenAPI document.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ErrorCode {
+    /// A request field is missing, malformed or out of range (`field` names it).
+    ValidationFailed,
+    /// The resource does not exist or is not visible to the caller.
+    NotFound,
+    /// No valid token or session cookie.
+    Unauthenticated,
+    /// Authenticated, but not allowed (role, study membership, CSRF header).
+    Forbidden,
+    /// The request conflicts with what is stored (a duplicate name, a stream of another kind).
+    Conflict,
+    /// The server failed; the cause is logged.
+    Internal,
+    /// The database cannot be reached; retry after `Retry-After`.
+    DatabaseUnavailable,
+    /// The client stopped sending the request body.
+    RequestTimeout,
+    /// The database disk is full; nothing was stored.
+    StorageFull,
+    /// The analysis refused the request's parameters or input (`field` names the parameter).
+    InvalidAnalysisInput,
+    /// Wrong username or password.
+    InvalidCredentials,
+    /// Too many failed sign-ins; retry after `Retry-After`.
+    RateLimited,
+    /// The body is not valid JSON.
+    MalformedJson,
+    /// The multipart body cannot be read.
+    MalformedMultipart,
+    /// The body is larger than the server accepts.
+    PayloadTooLarge,
+    /// The body's content type is not one the route takes.
+    UnsupportedMediaType,
+    /// The body could not be read.
+    UnreadableBody,
+    /// The upload stopped before its end; nothing was stored.
+    UploadInterrupted,
+    /// The PDF renderer failed; the HTML report still works.
+    PdfUnavailable,
+    /// The route exists but not with this method.
+    MethodNotAllowed,
+    /// The request is malformed in a way no other code names.
+    BadRequest,
+}
+
+impl ErrorCode {
+    /// The code as sent.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::ValidationFailed => "validation_failed",
+            Self::NotFound => "not_found",
+            Self::Unauthenticated => "unauthenticated",
+            Self::Forbidden => "forbidden",
+            Self::Conflict => "conflict",
+            Self::Internal => "internal",
+            Self::DatabaseUnavailable => "database_unavailable",
+            Self::RequestTimeout => "request_timeout",
+            Self::StorageFull => "storage_full",
+            Self::InvalidAnalysisInput => "invalid_analysis_input",
+            Self::InvalidCredentials => "invalid_credentials",
+            Self::RateLimited => "rate_limited",
+            Self::MalformedJson => "malformed_json",
+            Self::MalformedMultipart => "malformed_multipart",
+            Self::PayloadTooLarge => "payload_too_large",
+            Self::UnsupportedMediaType => "unsupported_media_type",
+            Self::UnreadableBody => "unreadable_body",
+            Self::UploadInterrupted => "upload_interrupted",
+            Self::PdfUnavailable => "pdf_unavailable",
+            Self::MethodNotAllowed => "method_not_allowed",
+            Self::BadRequest => "bad_request",
+        }
+    }
+}
+
 /// An error answer: status, stable code, human detail and, optionally, the field at fault.
 #[derive(Debug)]
 pub struct ApiError {
     status: StatusCode,
-    code: &'static str,
+    code: ErrorCode,
     detail: String,
     field: Option<String>,
     retry_after_s: Option<u64>,
@@ -31,7 +109,7 @@ pub struct Problem {
     /// What went wrong in this request.
     pub detail: String,
     /// Stable machine-readable code (e.g. `validation_failed`, `not_found`).
-    pub code: String,
+    pub code: ErrorCode,
     /// The request field at fault, when there is one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub field: Option<String>,
@@ -39,7 +117,7 @@ pub struct Problem {
 
 impl ApiError {
     /// An error with the given status, code and detail.
-    pub fn new(status: StatusCode, code: &'static str, detail: impl Into<String>) -> Self {
+    pub fn new(status: StatusCode, code: ErrorCode, detail: impl Into<String>) -> Self {
         Self {
             status,
             code,
@@ -53,14 +131,14 @@ impl ApiError {
     pub fn validation(field: impl Into<String>, detail: impl Into<String>) -> Self {
         Self::new(
             StatusCode::UNPROCESSABLE_ENTITY,
-            "validation_failed",
+            ErrorCode::ValidationFailed,
             detail,
         )
         .with_field(field)
     }
 
     /// 400: the request is malformed.
-    pub fn bad_request(code: &'static str, detail: impl Into<String>) -> Self {
+    pub fn bad_request(code: ErrorCode, detail: impl Into<String>) -> Self {
         Self::new(StatusCode::BAD_REQUEST, code, detail)
     }
 
@@ -68,7 +146,7 @@ impl ApiError {
     pub fn not_found(what: &str) -> Self {
         Self::new(
             StatusCode::NOT_FOUND,
-            "not_found",
+            ErrorCode::NotFound,
             format!("{what} not found"),
         )
     }
@@ -77,19 +155,19 @@ impl ApiError {
     pub fn unauthenticated() -> Self {
         Self::new(
             StatusCode::UNAUTHORIZED,
-            "unauthenticated",
+            ErrorCode::Unauthenticated,
             "sign in or send a valid API token",
         )
     }
 
     /// 403: authenticated, but not allowed.
     pub fn forbidden(detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::FORBIDDEN, "forbidden", detail)
+        Self::new(StatusCode::FORBIDDEN, ErrorCode::Forbidden, detail)
     }
 
     /// 409: conflicts with stored data (a uniqueness constraint).
     pub fn conflict(field: impl Into<String>, detail: impl Into<String>) -> Self {
-        Self::new(StatusCode::CONFLICT, "conflict", detail).with_field(field)
+        Self::new(StatusCode::CONFLICT, ErrorCode::Conflict, detail).with_field(field)
     }
 
     /// 500: something failed inside; the cause is logged, not returned.
@@ -97,7 +175,7 @@ impl ApiError {
         tracing::error!(error = %cause, "internal error");
         Self::new(
             StatusCode::INTERNAL_SERVER_ERROR,
-            "internal",
+            ErrorCode::Internal,
             "an internal error occurred; it has been logged",
         )
     }
@@ -108,7 +186,7 @@ impl ApiError {
         tracing::warn!(error = %cause, "service unavailable");
         let mut e = Self::new(
             StatusCode::SERVICE_UNAVAILABLE,
-            "database_unavailable",
+            ErrorCode::DatabaseUnavailable,
             "the database is unavailable; retry shortly",
         );
         e.retry_after_s = Some(2);
@@ -130,7 +208,7 @@ impl ApiError {
     pub fn body_timeout(after: std::time::Duration) -> Self {
         Self::new(
             StatusCode::REQUEST_TIMEOUT,
-            "request_timeout",
+            ErrorCode::RequestTimeout,
             format!(
                 "the request body sent nothing for {:.1} s; the upload was dropped and nothing was stored",
                 after.as_secs_f64()
@@ -139,14 +217,14 @@ impl ApiError {
     }
 
     /// The stable code.
-    pub fn code(&self) -> &'static str {
+    pub fn code(&self) -> ErrorCode {
         self.code
     }
 
     /// The problem body.
     pub fn problem(&self) -> Problem {
         Problem {
-            problem_type: format!("/problems/{}", self.code),
+            problem_type: format!("/problems/{}", self.code.as_str()),
             title: self
                 .status
                 .canonical_reason()
@@ -154,7 +232,7 @@ impl ApiError {
                 .to_string(),
             status: self.status.as_u16(),
             detail: self.detail.clone(),
-            code: self.code.to_string(),
+            code: self.code,
             field: self.field.clone(),
         }
     }
@@ -162,7 +240,13 @@ impl ApiError {
 
 impl std::fmt::Display for ApiError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} {}: {}", self.status.as_u16(), self.code, self.detail)
+        write!(
+            f,
+            "{} {}: {}",
+            self.status.as_u16(),
+            self.code.as_str(),
+            self.detail
+        )
     }
 }
 
@@ -255,7 +339,7 @@ impl From<sqlx::Error> for ApiError {
                 {
                     return Self::new(
                         StatusCode::INSUFFICIENT_STORAGE,
-                        "storage_full",
+                        ErrorCode::StorageFull,
                         "the database disk is full",
                     );
                 }
@@ -292,7 +376,7 @@ impl From<analysis::Error> for ApiError {
         }
         Self::new(
             StatusCode::UNPROCESSABLE_ENTITY,
-            "invalid_analysis_input",
+            ErrorCode::InvalidAnalysisInput,
             e.to_string(),
         )
         .with_field(e.field())

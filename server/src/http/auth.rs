@@ -48,7 +48,7 @@ async fn login(
     if !state.login_limiter.allow(&req.username) {
         return Err(ApiError::new(
             StatusCode::TOO_MANY_REQUESTS,
-            "rate_limited",
+            crate::error::ErrorCode::RateLimited,
             "too many failed sign-in attempts; wait a minute",
         ));
     }
@@ -66,7 +66,7 @@ async fn login(
         state.login_limiter.failed(&req.username);
         return Err(ApiError::new(
             StatusCode::UNAUTHORIZED,
-            "invalid_credentials",
+            crate::error::ErrorCode::InvalidCredentials,
             "wrong username or password",
         ));
     };

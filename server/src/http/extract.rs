@@ -31,7 +31,7 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for AppJson<T> {
         if !is_json {
             return Err(ApiError::new(
                 axum::http::StatusCode::UNSUPPORTED_MEDIA_TYPE,
-                "unsupported_media_type",
+                crate::error::ErrorCode::UnsupportedMediaType,
                 "send the body as application/json",
             ));
         }
@@ -39,11 +39,14 @@ impl<S: Send + Sync, T: DeserializeOwned> FromRequest<S> for AppJson<T> {
             if e.status() == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
                 ApiError::new(
                     e.status(),
-                    "payload_too_large",
+                    crate::error::ErrorCode::PayloadTooLarge,
                     "the request body is larger than allowed",
                 )
             } else {
-                ApiError::bad_request("unreadable_body", "the request body could not be read")
+                ApiError::bad_request(
+                    crate::error::ErrorCode::UnreadableBody,
+                    "the request body could not be read",
+                )
             }
         })?;
         parse_json(&bytes).map(AppJson)
@@ -59,7 +62,7 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
         use serde_json::error::Category;
         match inner.classify() {
             Category::Syntax | Category::Eof | Category::Io => ApiError::bad_request(
-                "malformed_json",
+                crate::error::ErrorCode::MalformedJson,
                 format!("the body is not valid JSON: {inner}"),
             ),
             Category::Data => {

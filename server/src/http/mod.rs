@@ -247,9 +247,9 @@ async fn problem_for_plain_rejections(request: Request, next: Next) -> Response 
         text
     };
     let code = match status {
-        axum::http::StatusCode::NOT_FOUND => "not_found",
-        axum::http::StatusCode::METHOD_NOT_ALLOWED => "method_not_allowed",
-        _ => "bad_request",
+        axum::http::StatusCode::NOT_FOUND => crate::error::ErrorCode::NotFound,
+        axum::http::StatusCode::METHOD_NOT_ALLOWED => crate::error::ErrorCode::MethodNotAllowed,
+        _ => crate::error::ErrorCode::BadRequest,
     };
     let mut problem =
         axum::response::IntoResponse::into_response(ApiError::new(status, code, detail));

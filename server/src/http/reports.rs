@@ -153,7 +153,7 @@ async fn respond(
         ReportFormat::Pdf => {
             return Err(ApiError::new(
                 StatusCode::NOT_IMPLEMENTED,
-                "pdf_unavailable",
+                crate::error::ErrorCode::PdfUnavailable,
                 "this server was built without PDF support (feature `pdf`); ask for format=html",
             ));
         }

@@ -48,7 +48,7 @@ where
         Ok(None) => Ok(None),
         Ok(Some(Ok(chunk))) => Ok(Some(chunk)),
         Ok(Some(Err(_))) => Err(ApiError::bad_request(
-            "upload_interrupted",
+            crate::error::ErrorCode::UploadInterrupted,
             "the upload was interrupted",
         )),
     }
@@ -302,7 +302,7 @@ pub(super) async fn read_body(
     let too_large = || {
         ApiError::new(
             StatusCode::PAYLOAD_TOO_LARGE,
-            "payload_too_large",
+            crate::error::ErrorCode::PayloadTooLarge,
             format!("the capture is larger than the limit of {limit} bytes"),
         )
     };
@@ -314,11 +314,11 @@ pub(super) async fn read_body(
     let mut received = 0usize;
     if is_multipart {
         let malformed = |e: axum::extract::multipart::MultipartError| {
-            ApiError::bad_request("malformed_multipart", e.body_text())
+            ApiError::bad_request(crate::error::ErrorCode::MalformedMultipart, e.body_text())
         };
-        let mut multipart = Multipart::from_request(request, &())
-            .await
-            .map_err(|e| ApiError::bad_request("malformed_multipart", e.body_text()))?;
+        let mut multipart = Multipart::from_request(request, &()).await.map_err(|e| {
+            ApiError::bad_request(crate::error::ErrorCode::MalformedMultipart, e.body_text())
+        })?;
         let mut found = false;
         while let Some(mut field) = tokio::time::timeout(idle, multipart.next_field())
             .await

@@ -65,3 +65,43 @@ fn path_parameters_are_in_the_path_and_the_rest_in_the_query() {
         "parameters declared in the wrong place (add #[into_params(parameter_in = Query)]): {misplaced:?}"
     );
 }
+
+/// The problem body's `code` is a closed set the document lists, so a script can
+/// match on every code the server may send.
+#[test]
+fn the_document_lists_every_error_code() {
+    let doc: serde_json::Value =
+        serde_json::from_str(&server::http::openapi_document().to_json().expect("json"))
+            .expect("parse");
+    let schemas = &doc["components"]["schemas"];
+    assert_eq!(
+        schemas["Problem"]["properties"]["code"]["$ref"], "#/components/schemas/ErrorCode",
+        "{}",
+        schemas["Problem"]
+    );
+    let listed: Vec<&str> = schemas["ErrorCode"]["enum"]
+        .as_array()
+        .expect("an enum")
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    for code in [
+        "validation_failed",
+        "not_found",
+        "unauthenticated",
+        "forbidden",
+        "conflict",
+        "internal",
+        "database_unavailable",
+        "storage_full",
+        "invalid_analysis_input",
+        "payload_too_large",
+        "rate_limited",
+    ] {
+        assert!(listed.contains(&code), "{code} not in {listed:?}");
+        // Each serialises to what the document says.
+        let parsed: server::error::ErrorCode =
+            serde_json::from_value(serde_json::json!(code)).unwrap();
+        assert_eq!(parsed.as_str(), code);
+    }
+}
