@@ -202,30 +202,13 @@ struct Bench {
     server: Option<tokio::task::JoinHandle<anyhow::Result<()>>>,
 }
 
-fn with_database(url: &str, name: &str) -> String {
-    let (base, query) = url
-        .split_once('?')
-        .map_or((url, None), |(b, q)| (b, Some(q)));
-    let after_scheme = base.find("://").map_or(0, |i| i + 3);
-    let base = match base[after_scheme..].find('/') {
-        Some(i) => &base[..after_scheme + i],
-        None => base,
-    };
-    match query {
-        Some(q) => format!("{base}/{name}?{q}"),
-        None => format!("{base}/{name}"),
-    }
-}
+#[path = "../tests/support/database.rs"]
+mod database;
+use database::{unique, with_database};
 
 impl Bench {
     async fn start(backend: Backend) -> Self {
-        let unique = format!(
-            "vibrolab_bench_{}_{}",
-            std::process::id(),
-            std::time::SystemTime::now()
-                .duration_since(std::time::UNIX_EPOCH)
-                .map_or(0, |d| d.subsec_nanos())
-        );
+        let unique = unique("vibrolab_bench");
         let data_dir = std::env::temp_dir().join(&unique);
         let (db, pg) = match &backend {
             Backend::Sqlite => (

@@ -2,7 +2,6 @@
 //! PostgreSQL database), and typed request helpers.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU32, Ordering};
 
 use reqwest::{Client, Method, StatusCode};
 use serde_json::{Value, json};
@@ -18,23 +17,10 @@ pub enum Backend {
     Postgres,
 }
 
-static COUNTER: AtomicU32 = AtomicU32::new(0);
-
-fn unique(prefix: &str) -> String {
-    format!(
-        "{prefix}_{}_{}_{}",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed),
-        rand_suffix()
-    )
-}
-
-fn rand_suffix() -> u64 {
-    std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.subsec_nanos() as u64)
-        .unwrap_or(0)
-}
+#[path = "../support/database.rs"]
+mod database;
+pub use database::postgres_url;
+use database::{unique, with_database};
 
 /// A running server and a client for it.
 pub struct TestApp {
@@ -43,19 +29,6 @@ pub struct TestApp {
     data_dir: PathBuf,
     pg_database: Option<(String, String)>,
     shutdown: Option<tokio::sync::oneshot::Sender<()>>,
-}
-
-/// The admin URL of the test PostgreSQL server, or None (and a printed reason).
-pub fn postgres_url() -> Option<String> {
-    match std::env::var("VIBROLAB_TEST_POSTGRES_URL") {
-        Ok(url) if !url.is_empty() => Some(url),
-        _ => {
-            eprintln!(
-                "SKIPPED: VIBROLAB_TEST_POSTGRES_URL is not set, so this PostgreSQL test does not run"
-            );
-            None
-        }
-    }
 }
 
 impl TestApp {
@@ -280,22 +253,6 @@ pub fn floats(value: &Value) -> Vec<f64> {
         .iter()
         .map(|v| v.as_f64().expect("a number"))
         .collect()
-}
-
-fn with_database(url: &str, name: &str) -> String {
-    // postgres://user@host:port[/db][?params] → same with /name
-    let (base, query) = url
-        .split_once('?')
-        .map_or((url, None), |(b, q)| (b, Some(q)));
-    let after_scheme = base.find("://").map_or(0, |i| i + 3);
-    let base = match base[after_scheme..].find('/') {
-        Some(i) => &base[..after_scheme + i],
-        None => base,
-    };
-    match query {
-        Some(q) => format!("{base}/{name}?{q}"),
-        None => format!("{base}/{name}"),
-    }
 }
 
 impl Drop for TestApp {
