@@ -11,7 +11,8 @@ use serde::Serialize;
 use serde_json::{Value, json};
 
 use crate::analyses::{self, ExposureChoices, SOFTWARE_VERSION};
-use crate::db::{self, analyses::AnalysisKey, streams::Stream};
+use crate::db::analyses::{AnalysisKey, AnalysisKind};
+use crate::db::{self, streams::Stream};
 use crate::domain::Calibration;
 use crate::error::{ApiError, ApiResult};
 use crate::samples;
@@ -76,7 +77,7 @@ pub(crate) async fn cached_replay<F>(
     state: &AppState,
     stream: &Stream,
     samples: &StreamSamples,
-    kind: &str,
+    kind: AnalysisKind,
     parameters: Value,
     range_m_s2: Option<f64>,
     compute: F,
@@ -92,7 +93,7 @@ where
         // Listed by GET /streams/{id}/progress from now until it is computed.
         let tracker = state.progress.start(
             stream.id,
-            kind,
+            kind.as_str(),
             u64::try_from(stream.sample_count).unwrap_or(0),
         );
         let mut source = source.with_progress(tracker.counter());
@@ -123,7 +124,7 @@ pub(crate) async fn cached_streams<F>(
     session_id: i64,
     owner: &Stream,
     streams: &[SessionStream<'_>],
-    kind: &str,
+    kind: AnalysisKind,
     parameters: Value,
     compute: F,
 ) -> ApiResult<Value>
@@ -156,7 +157,7 @@ where
     }
     let tracker = state.progress.start(
         owner.id,
-        kind,
+        kind.as_str(),
         streams
             .iter()
             .map(|(s, _)| u64::try_from(s.sample_count).unwrap_or(0))
@@ -195,7 +196,7 @@ pub(crate) async fn cached_together<F>(
     state: &AppState,
     stream: &Stream,
     samples: &StreamSamples,
-    analyses: &[(&str, Value)],
+    analyses: &[(AnalysisKind, Value)],
     range_m_s2: Option<f64>,
     compute: F,
 ) -> ApiResult<Vec<Value>>
@@ -209,7 +210,7 @@ where
         .map(|(kind, parameters)| AnalysisKey {
             stream_id: Some(stream.id),
             session_id: None,
-            kind,
+            kind: *kind,
             parameters,
             input_hash: &samples.input_hash,
             software_version: SOFTWARE_VERSION,
@@ -231,7 +232,7 @@ where
             "the stream holds no samples yet",
         ));
     }
-    let names: Vec<&str> = analyses.iter().map(|(kind, _)| *kind).collect();
+    let names: Vec<&str> = analyses.iter().map(|(kind, _)| kind.as_str()).collect();
     let tracker = state.progress.start(
         stream.id,
         &names.join("+"),
@@ -266,7 +267,7 @@ async fn stored_or_computed(
     state: &AppState,
     stream: &Stream,
     samples: &StreamSamples,
-    kind: &str,
+    kind: AnalysisKind,
     parameters: &Value,
     compute: impl std::future::Future<Output = ApiResult<Value>>,
 ) -> ApiResult<Value> {
@@ -396,7 +397,7 @@ pub(crate) async fn exposure_document(
 }
 
 /// The kind under which exposure documents are stored.
-pub(crate) const EXPOSURE: &str = "exposure";
+pub(crate) const EXPOSURE: AnalysisKind = AnalysisKind::Exposure;
 
 /// What an exposure document is stored under, and the range of the stream's
 /// sensor its clipping is checked against (when one is registered).
@@ -504,7 +505,7 @@ pub(crate) async fn shocks_document(
         state,
         stream,
         samples,
-        "shocks",
+        crate::db::analyses::AnalysisKind::Shocks,
         json!({
             "kind": kind,
             "axis": axis_name,
@@ -542,7 +543,7 @@ pub(crate) async fn motion_sickness_document(
         state,
         stream,
         samples,
-        "motion_sickness",
+        crate::db::analyses::AnalysisKind::MotionSickness,
         json!({"exposure_hours": exposure_hours, "exclude_start_s": exclude_start_s}),
         None,
         move |source, nominal_hz| {

@@ -14,6 +14,67 @@ pub async fn find(db: &Db, cache_key: &str) -> Result<Option<serde_json::Value>,
     Ok(text.map(|j| j.0))
 }
 
+/// What a stored analysis is: a closed set, stored as its name in `kind`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AnalysisKind {
+    /// `exposure`.
+    Exposure,
+    /// `spectrum`.
+    Spectrum,
+    /// `third_octave`.
+    ThirdOctave,
+    /// `spectrogram`.
+    Spectrogram,
+    /// `motion_sickness`.
+    MotionSickness,
+    /// `shocks`.
+    Shocks,
+    /// `time_history_chart`.
+    TimeHistoryChart,
+    /// `running_rms_chart`.
+    RunningRmsChart,
+    /// `weighted_signal_chart`.
+    WeightedSignalChart,
+    /// `transmissibility`.
+    Transmissibility,
+    /// `agreement`.
+    Agreement,
+    /// `logged_agreement`.
+    LoggedAgreement,
+    /// `model_comparison`.
+    ModelComparison,
+    /// `model_comparison_look`.
+    ModelComparisonLook,
+}
+
+impl AnalysisKind {
+    /// The name stored in `kind` (and in every cache key).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Exposure => "exposure",
+            Self::Spectrum => "spectrum",
+            Self::ThirdOctave => "third_octave",
+            Self::Spectrogram => "spectrogram",
+            Self::MotionSickness => "motion_sickness",
+            Self::Shocks => "shocks",
+            Self::TimeHistoryChart => "time_history_chart",
+            Self::RunningRmsChart => "running_rms_chart",
+            Self::WeightedSignalChart => "weighted_signal_chart",
+            Self::Transmissibility => "transmissibility",
+            Self::Agreement => "agreement",
+            Self::LoggedAgreement => "logged_agreement",
+            Self::ModelComparison => "model_comparison",
+            Self::ModelComparisonLook => "model_comparison_look",
+        }
+    }
+}
+
+impl std::fmt::Display for AnalysisKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// What identifies a stored analysis.
 #[derive(Debug, Clone)]
 pub struct AnalysisKey<'a> {
@@ -21,8 +82,8 @@ pub struct AnalysisKey<'a> {
     pub stream_id: Option<i64>,
     /// The session analysed, if one.
     pub session_id: Option<i64>,
-    /// Kind (`exposure`, `spectrum`, …).
-    pub kind: &'a str,
+    /// Kind.
+    pub kind: AnalysisKind,
     /// The parameters, as JSON.
     pub parameters: &'a serde_json::Value,
     /// Hash of the input samples.
@@ -63,7 +124,7 @@ pub async fn store(
     )
     .bind(key.stream_id)
     .bind(key.session_id)
-    .bind(key.kind)
+    .bind(key.kind.as_str())
     .bind(key.cache_key())
     .bind(sqlx::types::Json(key.parameters))
     .bind(key.input_hash)
@@ -92,14 +153,14 @@ pub struct StoredAnalysis {
 pub async fn latest_for_session(
     db: &Db,
     session_id: i64,
-    kind: &str,
+    kind: AnalysisKind,
 ) -> Result<Option<StoredAnalysis>, sqlx::Error> {
     on_pool!(db, pool => sqlx::query_as::<_, StoredAnalysis>(
         "select stream_id, parameters, result, created_at from analysis_results \
          where session_id = $1 and kind = $2 order by created_at desc, id desc limit 1",
     )
     .bind(session_id)
-    .bind(kind)
+    .bind(kind.as_str())
     .fetch_optional(pool)
     .await)
 }

@@ -155,7 +155,7 @@ pub(crate) async fn agreement(state: &AppState, id: i64, q: AgreementQuery) -> A
         id,
         &test,
         &[(&reference, &reference_samples), (&test, &test_samples)],
-        "agreement",
+        crate::db::analyses::AnalysisKind::Agreement,
         parameters,
         move |sources| {
             let [(mut r, r_nominal), (mut t, t_nominal)]: [_; 2] = sources

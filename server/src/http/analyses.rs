@@ -150,7 +150,7 @@ async fn stream_weighted_signal(
         &state,
         &stream,
         &samples,
-        "weighted_signal_chart",
+        crate::db::analyses::AnalysisKind::WeightedSignalChart,
         json!({"kind": kind, "running_rms": choices.running_rms,
             "exclude_start_s": choices.exclude_start_s, "max_points": max_points}),
         None,
@@ -256,7 +256,7 @@ async fn stream_spectrum(
         &state,
         &stream,
         &samples,
-        "spectrum",
+        crate::db::analyses::AnalysisKind::Spectrum,
         json!({"segment_len": len, "peaks": peaks}),
         None,
         move |source, nominal_hz| {
@@ -352,7 +352,7 @@ async fn stream_spectrogram(
         &state,
         &stream,
         &samples,
-        "spectrogram",
+        crate::db::analyses::AnalysisKind::Spectrogram,
         json!({"axis": axis_name, "segment_len": len, "max_columns": max_columns}),
         None,
         move |source, nominal_hz| {
@@ -520,7 +520,7 @@ async fn stream_third_octave(
         &state,
         &stream,
         &samples,
-        "third_octave",
+        crate::db::analyses::AnalysisKind::ThirdOctave,
         match q.kind {
             // Unweighted bands keep the key they were stored under.
             None => json!({"segment_len": len, "min_hz": min_hz, "max_hz": max_hz}),
@@ -591,7 +591,7 @@ async fn session_transmissibility(
         id,
         &output,
         &[(&input, &input_samples), (&output, &output_samples)],
-        "transmissibility",
+        crate::db::analyses::AnalysisKind::Transmissibility,
         parameters,
         move |sources| {
             let [(mut a, a_nominal), (mut b, b_nominal)]: [_; 2] = sources

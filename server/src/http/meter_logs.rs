@@ -307,7 +307,7 @@ pub(crate) async fn logged_agreement_document(
         id,
         &test,
         &[(&test, &samples)],
-        "logged_agreement",
+        crate::db::analyses::AnalysisKind::LoggedAgreement,
         parameters,
         move |sources| {
             let [(mut t, nominal)]: [_; 1] = sources

@@ -17,10 +17,12 @@ use crate::error::{ApiError, ApiResult, Problem};
 use crate::state::AppState;
 
 /// The kind under which model comparisons are stored with their session.
-pub(crate) const MODEL_COMPARISON: &str = "model_comparison";
+pub(crate) const MODEL_COMPARISON: crate::db::analyses::AnalysisKind =
+    crate::db::analyses::AnalysisKind::ModelComparison;
 /// The kind a comparison not saved to the report is stored under (cached, never
 /// reported).
-const MODEL_COMPARISON_LOOK: &str = "model_comparison_look";
+const MODEL_COMPARISON_LOOK: crate::db::analyses::AnalysisKind =
+    crate::db::analyses::AnalysisKind::ModelComparisonLook;
 
 /// Routes of this module.
 pub fn router() -> OpenApiRouter<AppState> {

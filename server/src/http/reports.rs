@@ -236,7 +236,10 @@ async fn stream_inputs(
         &samples,
         &[
             (service::EXPOSURE, parameters),
-            ("running_rms_chart", chart_parameters),
+            (
+                crate::db::analyses::AnalysisKind::RunningRmsChart,
+                chart_parameters,
+            ),
         ],
         range,
         move |source, nominal_hz| {
@@ -275,7 +278,7 @@ async fn stream_inputs(
         state,
         &stream,
         &samples,
-        "time_history_chart",
+        crate::db::analyses::AnalysisKind::TimeHistoryChart,
         json!({"max_points": max_points}),
         None,
         move |source, nominal_hz| {
@@ -352,8 +355,14 @@ async fn spectrum_and_bands(
         stream,
         samples,
         &[
-            ("spectrum", spectrum_parameters.clone()),
-            ("third_octave", band_parameters.clone()),
+            (
+                crate::db::analyses::AnalysisKind::Spectrum,
+                spectrum_parameters.clone(),
+            ),
+            (
+                crate::db::analyses::AnalysisKind::ThirdOctave,
+                band_parameters.clone(),
+            ),
         ],
         None,
         move |source, nominal_hz| {
@@ -380,7 +389,7 @@ async fn spectrum_and_bands(
                 state,
                 stream,
                 samples,
-                "spectrum",
+                crate::db::analyses::AnalysisKind::Spectrum,
                 spectrum_parameters,
                 None,
                 move |source, nominal_hz| {
@@ -393,7 +402,7 @@ async fn spectrum_and_bands(
                 state,
                 stream,
                 samples,
-                "third_octave",
+                crate::db::analyses::AnalysisKind::ThirdOctave,
                 band_parameters,
                 None,
                 move |source, nominal_hz| {
