@@ -374,7 +374,7 @@ fn rms(values: &[f64]) -> f64 {
 }
 
 /// Mean and sample standard deviation (n − 1; 0 for one value).
-pub(crate) fn mean_and_sd(values: &[f64]) -> (f64, f64) {
+pub fn mean_and_sd(values: &[f64]) -> (f64, f64) {
     let m = mean(values);
     let n = values.len();
     if n < 2 {

@@ -357,6 +357,28 @@ pub(crate) async fn exposure_defaults(
     )
 }
 
+/// The exposure document of `stream` as `GET /streams/{id}/exposure` answers it
+/// before the study's uncertainty budget: of `kind`, or its placement's (and its
+/// session's posture's), stored once and read back, with what the placement adds
+/// (a body placement's warning, the axes it did not measure).
+///
+/// # Errors
+/// The stored analysis's; a stored document that no longer reads is a 500.
+pub(crate) async fn placed_exposure(
+    state: &AppState,
+    stream: &Stream,
+    kind: Option<ExposureKind>,
+    hours: f64,
+    choices: ExposureChoices,
+) -> ApiResult<analysis::exposure::ExposureAssessment> {
+    let defaults = exposure_defaults(state, stream).await?;
+    let kind = kind.unwrap_or(defaults.kind);
+    let samples = StreamSamples::load(state, stream).await?;
+    let doc = exposure_document(state, stream, &samples, kind, hours, choices).await?;
+    let doc = serde_json::from_value(doc).map_err(ApiError::internal)?;
+    defaults.apply(doc).map_err(stored_data_error)
+}
+
 /// The uncertainty budget the stream's study keeps, if any (A(8) ± U follows it, not
 /// the samples: it is applied to a stored document when served, never stored with it).
 pub(crate) async fn study_budget(

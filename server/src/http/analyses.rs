@@ -75,25 +75,19 @@ async fn stream_exposure(
     AppQuery(q): AppQuery<ExposureQuery>,
 ) -> ApiResult<Json<analysis::exposure::ExposureAssessment>> {
     let stream = authorized_stream(&state, &principal, id, Need::Read).await?;
-    let defaults = exposure_defaults(&state, &stream).await?;
-    let kind = q.kind.unwrap_or(defaults.kind);
     let hours = q.exposure_hours.unwrap_or(8.0);
     analysis::exposure::daily::check_exposure_hours("exposure_hours", hours)?;
     let choices = ExposureChoices {
         running_rms: q.running_rms.unwrap_or(RunningRms::Linear),
         exclude_start_s: check_exclude_start(q.exclude_start_s)?,
     };
-    let samples = StreamSamples::load(&state, &stream).await?;
-    let doc = exposure_document(&state, &stream, &samples, kind, hours, choices).await?;
-    let doc = serde_json::from_value(doc).map_err(ApiError::internal)?;
-    // What the placement, the session's posture and the study's uncertainty budget
-    // add (not stored: they follow the stream's placement, session and study, not its
-    // samples).
+    // What the placement and the session's posture add, then the study's uncertainty
+    // budget (neither stored: they follow the stream's placement, session and study,
+    // not its samples).
+    let doc = service::placed_exposure(&state, &stream, q.kind, hours, choices).await?;
     let budget = service::study_budget(&state, &stream).await?;
     Ok(Json(
-        defaults
-            .apply(doc)
-            .and_then(|doc| doc.with_uncertainty(budget.as_ref()))
+        doc.with_uncertainty(budget.as_ref())
             .map_err(service::stored_data_error)?,
     ))
 }

@@ -7,7 +7,7 @@
 
 use std::collections::BTreeMap;
 
-use analysis::exposure::{ExposureAssessment, ExposureKind, RunningRms};
+use analysis::exposure::{ExposureAssessment, ExposureKind};
 use axum::Json;
 use axum::extract::{Path, State};
 use axum::http::header;
@@ -18,7 +18,6 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 use super::extract::AppQuery;
-use crate::analyses::service::{StreamSamples, exposure_defaults, exposure_document};
 use crate::analyses::{ExposureChoices, service};
 use crate::auth::Principal;
 use crate::auth::access::{self, Need};
@@ -198,6 +197,7 @@ impl ComparisonRow {
         session: &db::sessions::Session,
         subject: &db::subjects::Subject,
         stream: &db::streams::Stream,
+        role: &str,
         doc: &ExposureAssessment,
     ) -> Self {
         let axes: Vec<_> = doc.axes.iter().collect();
@@ -220,12 +220,7 @@ impl ComparisonRow {
             posture: session.posture.clone(),
             placement: stream.placement.clone(),
             label: stream.label.clone().unwrap_or_default(),
-            role: if crate::placement::on_body(&stream.placement) {
-                "body"
-            } else {
-                "source"
-            }
-            .into(),
+            role: role.into(),
             kind: doc.kind,
             duration_s: doc.duration_s,
             a_w_x_m_s2: doc.axes.x.weighted_rms_m_s2,
@@ -253,13 +248,11 @@ pub fn metric_stats(values: &[f64]) -> Option<MetricStats> {
     if n == 0 {
         return None;
     }
-    let mean = values.iter().sum::<f64>() / n as f64;
-    let sd = (n > 1)
-        .then(|| (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt());
+    let (mean, sd) = analysis::agreement::mean_and_sd(values);
     Some(MetricStats {
         n,
         mean,
-        sd,
+        sd: (n > 1).then_some(sd),
         min: values.iter().copied().fold(f64::INFINITY, f64::min),
         max: values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     })
@@ -373,18 +366,15 @@ async fn study_comparison(
             if q.role.as_deref().is_some_and(|r| r != role) {
                 continue;
             }
-            let defaults = exposure_defaults(&state, &stream).await?;
-            let kind = q.kind.unwrap_or(defaults.kind);
-            let samples = StreamSamples::load(&state, &stream).await?;
-            let choices = ExposureChoices {
-                running_rms: RunningRms::Linear,
-                exclude_start_s: 0.0,
-            };
-            let doc = exposure_document(&state, &stream, &samples, kind, hours, choices).await?;
-            let doc: ExposureAssessment =
-                serde_json::from_value(doc).map_err(ApiError::internal)?;
-            let doc = defaults.apply(doc).map_err(service::stored_data_error)?;
-            rows.push(ComparisonRow::new(session, subject, &stream, &doc));
+            let doc = service::placed_exposure(
+                &state,
+                &stream,
+                q.kind,
+                hours,
+                ExposureChoices::default(),
+            )
+            .await?;
+            rows.push(ComparisonRow::new(session, subject, &stream, role, &doc));
         }
     }
     if csv {
