@@ -57,6 +57,19 @@ pub async fn load_for_subject(db: &Db, subject_id: i64, code: &str) -> anyhow::R
             notes: format!("Simulated {} session for the demo.", scenario.as_str()),
         };
         let session = db::sessions::create(db, subject_id, &fields).await?;
+        // One seed for the session's placements: they see one source (the drill
+        // that the elbow feels), each with its own sensor noise, so the
+        // transmissibility from the tool to the body is coherent (scenario.rs). The
+        // source (the drill's handle, the deck) is simulated once: stored as itself
+        // and moving the knee's ground ([`knee_through_model`]).
+        let seed = seed_base + (i * 10) as u64;
+        let source = simulate(
+            *scenario,
+            placements[0],
+            DEMO_RATE_HZ,
+            DEMO_DURATION_S,
+            seed,
+        )?;
         for placement in placements.iter() {
             let stream = db::streams::create(
                 db,
@@ -75,23 +88,9 @@ pub async fn load_for_subject(db: &Db, subject_id: i64, code: &str) -> anyhow::R
                 },
             )
             .await?;
-            // One seed for the session's placements: they see one source (the drill
-            // that the elbow feels), each with its own sensor noise, so the
-            // transmissibility from the tool to the body is coherent (scenario.rs).
-            // The knee is the subject's knee model on the moving ground of the
-            // session's source ([`knee_through_model`]).
-            let seed = seed_base + (i * 10) as u64;
             let block = match placement {
-                Placement::Knee => {
-                    let source = simulate(
-                        *scenario,
-                        placements[0],
-                        DEMO_RATE_HZ,
-                        DEMO_DURATION_S,
-                        seed,
-                    )?;
-                    knee_through_model(&source, code, seed + 7)?
-                }
+                Placement::Knee => knee_through_model(&source, code, seed + 7)?,
+                p if *p == placements[0] => source.clone(),
                 _ => simulate(*scenario, *placement, DEMO_RATE_HZ, DEMO_DURATION_S, seed)?,
             };
             crate::samples::append(db, stream.id, &block, ADXL345_LSB_M_S2).await?;

@@ -219,40 +219,20 @@ impl ServerMessage {
 
     /// This error with the resume point.
     #[must_use]
-    pub fn at(self, next: i64) -> Self {
-        match self {
-            Self::Error {
-                code,
-                message,
-                retry_after_s,
-                ..
-            } => Self::Error {
-                code,
-                message,
-                next_seq: Some(next),
-                retry_after_s,
-            },
-            other => other,
+    pub fn at(mut self, next: i64) -> Self {
+        if let Self::Error { next_seq, .. } = &mut self {
+            *next_seq = Some(next);
         }
+        self
     }
 
     /// This error with a back-off.
     #[must_use]
-    pub fn retry_after(self, seconds: u32) -> Self {
-        match self {
-            Self::Error {
-                code,
-                message,
-                next_seq,
-                ..
-            } => Self::Error {
-                code,
-                message,
-                next_seq,
-                retry_after_s: Some(seconds),
-            },
-            other => other,
+    pub fn retry_after(mut self, seconds: u32) -> Self {
+        if let Self::Error { retry_after_s, .. } = &mut self {
+            *retry_after_s = Some(seconds);
         }
+        self
     }
 
     /// The JSON text of the frame.

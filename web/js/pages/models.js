@@ -5,6 +5,9 @@ import { api, all } from '../api.js';
 import { page, esc, num, showError, options } from '../ui.js';
 import { chart } from '../chart.js';
 
+/** The entries of a list parameter's text (`1000, 2000`). */
+const listOf = (text) => text.split(/[,\s]+/).filter(Boolean);
+
 // Template parameter ← subject anthropometry field, where the names differ.
 const FROM_SUBJECT = { upper_arm_mass_kg: 'arm_mass_kg', upper_arm_length_m: 'arm_length_m' };
 
@@ -64,7 +67,7 @@ export async function view() {
     const names = (current()?.parameters ?? []).filter((p) => p.fittable).flatMap((p) => {
       if (!Array.isArray(p.default)) return [p.name];
       const el = params.querySelector(`[name="${p.name}"]`);
-      const n = (el?.value ?? '').split(/[,\s]+/).filter(Boolean).length;
+      const n = listOf(el?.value ?? '').length;
       return Array.from({ length: n }, (_, i) => `${p.name}[${i}]`);
     });
     main.querySelector('#fit-params').innerHTML = names
@@ -79,19 +82,19 @@ export async function view() {
     const [, base, index] = name.match(/^([a-z0-9_]+)(?:\[(\d+)\])?$/) ?? [];
     const el = params.querySelector(`[name="${base}"]`);
     if (!el) return NaN;
-    return index === undefined ? Number(el.value) : Number(el.value.split(/[,\s]+/).filter(Boolean)[Number(index)]);
+    return index === undefined ? Number(el.value) : Number(listOf(el.value)[Number(index)]);
   };
   /** The transmissibility output a body sensor observes: the schema's (the knee's
    * knee point, a base-coupled template's last DOF), or a chain's last mass. */
   const outputDof = () => {
     const t = current();
     const masses = params.querySelector('[name=masses_kg]');
-    return masses ? Math.max(0, masses.value.split(/[,\s]+/).filter(Boolean).length - 1) : t.output_dof;
+    return masses ? Math.max(0, listOf(masses.value).length - 1) : t.output_dof;
   };
   const model = () => {
     const parameters = {};
     for (const el of params.querySelectorAll('[name]')) {
-      if (el.dataset.list) parameters[el.name] = el.value.split(/[,\s]+/).filter(Boolean).map(Number);
+      if (el.dataset.list) parameters[el.name] = listOf(el.value).map(Number);
       else if (el.type === 'number') parameters[el.name] = Number(el.value);
       else parameters[el.name] = el.value;
     }
