@@ -34,7 +34,7 @@ export async function list() {
     <div class="pager">${offset > 0 ? `<a href="${link(filter, Math.max(0, offset - 50))}">← Previous</a>` : ''}
       ${offset + res.items.length < res.total ? `<a href="${link(filter, offset + 50)}">Next →</a>` : ''}</div>`,
   );
-  exposureColumns(main, res.items);
+  exposureColumns(main, res.items, (await api('GET', '/placements')).placements);
   main.querySelector('#filter').addEventListener('submit', (e) => {
     e.preventDefault();
     const f = new FormData(e.target);
@@ -46,14 +46,16 @@ export async function list() {
  * placement and the session's posture give) among the session's streams where
  * exposure is measured (not on the body), a few sessions at a time. The server
  * stores each exposure it computes, so the list is quick the second time. */
-async function exposureColumns(main, sessions) {
+async function exposureColumns(main, sessions, placements) {
+  const source = new Set(placements.filter((p) => p.role === 'source').map((p) => p.name));
   const fill = async (s) => {
     const [a8, status] = ['a8', 'status'].map((c) => main.querySelector(`td.${c}[data-session="${s.id}"]`));
     if (!a8) return;
     try {
       const streams = (await api('GET', `/sessions/${s.id}/streams`)).filter((st) => st.sample_count > 0 && st.kind !== 'logged_values');
-      const docs = (await Promise.all(streams.map((st) => api('GET', `/streams/${st.id}/exposure`).catch(() => null))))
-        .filter((d) => d && !d.warnings?.some((w) => w.code === 'body_placement'));
+      // Where exposure is measured: a body placement's document is no exposure.
+      const sources = streams.filter((st) => source.has(st.placement));
+      const docs = (await Promise.all(sources.map((st) => api('GET', `/streams/${st.id}/exposure`).catch(() => null)))).filter(Boolean);
       // The highest against its own action value (hand-arm and whole-body limits differ):
       // exposure points, 100 at the action value for both.
       const top = docs.reduce((best, d) => (!best || d.daily.points > best.daily.points ? d : best), null);
