@@ -89,6 +89,9 @@ async function route() {
         if (err.status === 401) return signIn();
         page('Something went wrong', `<p class="error" role="alert">${esc(err.message)}</p>`);
       }
+      // A newer navigation started while this page was loading and this one may have
+      // drawn over it: the last navigation wins.
+      if ((location.hash || '#/sessions') !== hash) return route();
       document.getElementById('page-title')?.focus({ preventScroll: true });
       document.body.dataset.route = hash;
       return;
